@@ -1,0 +1,28 @@
+cmake_minimum_required(VERSION 3.22)
+project(volflow VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(VF_WERROR "Treat warnings as errors" OFF)
+option(VF_SANITIZE "Build with ASan+UBSan" OFF)
+option(VF_TSAN "Build with ThreadSanitizer" OFF)
+option(VF_BUILD_TESTS "Build the tests" ON)
+option(VF_BUILD_BENCH "Build the benchmarks" ON)
+
+include(cmake/Dependencies.cmake)
+include(cmake/Warnings.cmake)
+
+add_subdirectory(engine)
+add_subdirectory(datasets)
+add_subdirectory(passes)
+add_subdirectory(apps)
+if(VF_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(VF_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,39 @@
+// The `volflow` command: the one place that parses the command line and reports errors.
+#include <exception>
+#include <iostream>
+
+#include "apps/commands.h"
+#include "engine/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App root{"volflow: exact, parallel CPU volume rendering of tetrahedral meshes and volumes"};
+  root.require_subcommand(1);
+  vf::app::addRenderCommand(root);
+  vf::app::addCompareCommand(root);
+  vf::app::addInfoCommand(root);
+  vf::app::addMeshCommand(root);
+  vf::app::addBenchCommand(root);
+  try {
+    root.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return root.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return root.exit(e);
+  } catch (const CLI::ParseError& e) {
+    root.exit(e);
+    return 2;
+  } catch (const vf::UsageError& e) {
+    std::cerr << "volflow: usage error: " << e.what() << "\n";
+    return 2;
+  } catch (const vf::DataError& e) {
+    std::cerr << "volflow: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "volflow: error: out of memory\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "volflow: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

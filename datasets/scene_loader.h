@@ -1,0 +1,20 @@
+#pragma once
+// Turns a parsed scene into the data a renderer draws.
+#include "engine/renderer.h"
+#include "engine/scene.h"
+
+namespace vf {
+
+// Reads the mesh (building its topology) or the volume, picks the field, fills in the default
+// transfer function over the data range when the scene has none, and the bounds.
+SceneData loadSceneData(const Scene& scene);
+
+// The scene `volflow render` draws without a scene file: the SPX-style mesh, framed.
+Scene builtInScene();
+// The built-in scene's data without reading any file.
+SceneData loadBuiltInData(const Scene& scene);
+
+// The camera to render with: the scene's, or one that frames the data.
+Camera sceneCamera(const Scene& scene, const SceneData& data);
+
+}  // namespace vf

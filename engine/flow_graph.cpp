@@ -1,0 +1,130 @@
+#include "engine/flow_graph.h"
+
+#include <exception>
+#include <mutex>
+#include <optional>
+
+#include <oneapi/tbb/flow_graph.h>
+#include <oneapi/tbb/global_control.h>
+#include <oneapi/tbb/task_arena.h>
+
+namespace vf {
+namespace {
+
+namespace flow = oneapi::tbb::flow;
+
+struct ThreadTimes {
+  int index = -1;
+  std::vector<double> stageSeconds;
+  double busySeconds = 0;
+};
+
+}  // namespace
+
+void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
+                    const GraphOptions& options, RunStats* stats) {
+  if (itemCount == 0 || stages.empty()) return;
+  oneapi::tbb::task_group_context context;
+  flow::graph graph(context);
+
+  std::mutex errorMutex;
+  std::exception_ptr firstError;
+  oneapi::tbb::enumerable_thread_specific<ThreadTimes> times;
+
+  std::size_t next = 0;
+  flow::input_node<std::size_t> source(graph, [&](oneapi::tbb::flow_control& control) {
+    if (next >= itemCount) {
+      control.stop();
+      return std::size_t{0};
+    }
+    return next++;
+  });
+
+  std::vector<std::unique_ptr<flow::function_node<std::size_t, std::size_t>>> nodes;
+  std::vector<std::unique_ptr<flow::sequencer_node<std::size_t>>> sequencers;
+  flow::sender<std::size_t>* tail = &source;
+  std::optional<flow::limiter_node<std::size_t>> limiter;
+  if (options.maxInFlight > 0) {
+    limiter.emplace(graph, options.maxInFlight);
+    flow::make_edge(source, *limiter);
+    tail = &*limiter;
+  }
+  for (std::size_t s = 0; s < stages.size(); ++s) {
+    const StageSpec& stage = stages[s];
+    if (stage.inOrder) {
+      sequencers.push_back(std::make_unique<flow::sequencer_node<std::size_t>>(
+          graph, [](const std::size_t& item) { return item; }));
+      flow::make_edge(*tail, *sequencers.back());
+      tail = sequencers.back().get();
+    }
+    const std::size_t concurrency =
+        stage.concurrency == 0 ? static_cast<std::size_t>(flow::unlimited) : stage.concurrency;
+    nodes.push_back(std::make_unique<flow::function_node<std::size_t, std::size_t>>(
+        graph, concurrency, [&, s](std::size_t item) {
+          if (context.is_group_execution_cancelled()) return item;
+          ThreadTimes& local = times.local();
+          if (local.index < 0) {
+            local.index = std::max(0, oneapi::tbb::this_task_arena::current_thread_index());
+            local.stageSeconds.assign(stages.size(), 0.0);
+          }
+          const Stopwatch watch;
+          try {
+            stages[s].body(item);
+          } catch (...) {
+            std::lock_guard lock(errorMutex);
+            if (!firstError) firstError = std::current_exception();
+            context.cancel_group_execution();
+          }
+          const double elapsed = watch.seconds();
+          local.stageSeconds[s] += elapsed;
+          local.busySeconds += elapsed;
+          return item;
+        }));
+    flow::make_edge(*tail, *nodes.back());
+    tail = nodes.back().get();
+  }
+  std::optional<flow::function_node<std::size_t, flow::continue_msg>> done;
+  if (limiter) {
+    done.emplace(graph, flow::unlimited, [](std::size_t) { return flow::continue_msg(); });
+    flow::make_edge(*tail, *done);
+    flow::make_edge(*done, limiter->decrementer());
+  }
+
+  source.activate();
+  graph.wait_for_all();
+  if (firstError) std::rethrow_exception(firstError);
+
+  if (stats == nullptr) return;
+  for (const ThreadTimes& t : times) {
+    if (t.index < 0) continue;
+    for (std::size_t s = 0; s < stages.size(); ++s) stats->add(stages[s].name, t.stageSeconds[s]);
+    if (stats->threadBusySeconds.size() <= static_cast<std::size_t>(t.index)) {
+      stats->threadBusySeconds.resize(t.index + 1, 0.0);
+    }
+    stats->threadBusySeconds[t.index] += t.busySeconds;
+  }
+}
+
+struct ThreadLimit::Impl {
+  std::optional<oneapi::tbb::global_control> control;
+};
+
+ThreadLimit::ThreadLimit(int threads) : impl_(std::make_unique<Impl>()) {
+  if (threads > 0) {
+    impl_->control.emplace(oneapi::tbb::global_control::max_allowed_parallelism,
+                           static_cast<std::size_t>(threads));
+  }
+}
+
+ThreadLimit::~ThreadLimit() = default;
+
+int maxConcurrency() {
+  const auto allowed = oneapi::tbb::global_control::active_value(
+      oneapi::tbb::global_control::max_allowed_parallelism);
+  return std::max(1, std::min(oneapi::tbb::this_task_arena::max_concurrency(),
+                              static_cast<int>(allowed)));
+}
+
+int workerIndex() { return std::max(0, oneapi::tbb::this_task_arena::current_thread_index()); }
+
+}  // namespace vf

@@ -1,0 +1,26 @@
+#include "engine/error.h"
+#include "engine/renderer.h"
+#include "passes/methods.h"
+
+namespace vf {
+
+std::unique_ptr<Renderer> makeRenderer(const SceneData& data, const RenderOptions& options,
+                                       RunStats& setupStats) {
+  const bool isMesh = data.mesh != nullptr;
+  switch (options.method) {
+    case MethodKind::ZSweep:
+      if (!isMesh) throw UsageError("method 'zsweep' renders tetrahedral meshes; use 'bricks' for volumes");
+      return makeZSweepRenderer(data, options, setupStats);
+    case MethodKind::Raycast:
+      if (!isMesh) throw UsageError("method 'raycast' renders tetrahedral meshes; use 'bricks' for volumes");
+      return makeRaycastRenderer(data, options, setupStats);
+    case MethodKind::Reference:
+      return makeReferenceRenderer(data, options, setupStats);
+    case MethodKind::Bricks:
+      if (isMesh) throw UsageError("method 'bricks' renders rectilinear volumes");
+      return makeBricksRenderer(data, options, setupStats);
+  }
+  throw UsageError("unknown render method");
+}
+
+}  // namespace vf

@@ -1,0 +1,20 @@
+# One GoogleTest executable per *_test.cpp so that a test file builds and fails on its own.
+include(GoogleTest)
+add_library(vf_test_support STATIC support/test_support.cpp)
+target_link_libraries(vf_test_support PUBLIC vf_passes vf_datasets vf_engine GTest::gtest)
+target_compile_definitions(vf_test_support PUBLIC VF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           VF_VOLFLOW_EXE="$<TARGET_FILE:volflow>")
+vf_target_defaults(vf_test_support)
+
+file(GLOB_RECURSE VF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+foreach(source ${VF_TEST_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  get_filename_component(dir ${source} DIRECTORY)
+  get_filename_component(group ${dir} NAME)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE vf_test_support GTest::gtest_main)
+  add_dependencies(${name} volflow)
+  vf_target_defaults(${name})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS ${group} TIMEOUT 600)
+endforeach()
