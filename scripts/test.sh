@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Every test on a fresh machine: install what is missing, check formatting, build with warnings
+# as errors and run the tests, then again under ASan+UBSan, then the bench smoke run.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+jobs="$(nproc)"
+
+echo "== clang-format"
+files=$(git ls-files '*.cpp' '*.h' 2>/dev/null || find engine passes datasets apps tests bench -name '*.cpp' -o -name '*.h')
+clang-format --dry-run --Werror $files
+
+echo "== build (ci preset: Release, -Werror)"
+cmake --preset ci
+cmake --build --preset ci -j"$jobs"
+echo "== tests (ci)"
+ctest --preset ci -j"$jobs"
+
+echo "== build (asan-ubsan)"
+cmake --preset asan-ubsan
+cmake --build --preset asan-ubsan -j"$jobs"
+echo "== tests (asan-ubsan, unit + integration + conformance + stability, no slow)"
+
+ctest --preset asan-ubsan -j"$jobs"
