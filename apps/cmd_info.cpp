@@ -1,11 +1,261 @@
+// `volflow info FILE | --builtin [--json]`: what a mesh or volume holds and what it costs.
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include <glm/geometric.hpp>
+#include <nlohmann/json.hpp>
+
 #include "apps/commands.h"
+#include "datasets/generators.h"
+#include "datasets/mesh_io.h"
+#include "datasets/volume_io.h"
 #include "engine/error.h"
+#include "engine/mesh.h"
+#include "engine/stats.h"
+#include "engine/volume.h"
 
 namespace vf::app {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+// A tet is degenerate when |6 V| <= kDegenerateRelVolume * L^3 (L its longest edge): float
+// positions carry about 1e-7 relative error, so flatter tets have no reliable orientation.
+constexpr double kDegenerateRelVolume = 1e-7;
+
+struct InfoOptions {
+  std::string file;
+  bool builtin = false;
+  bool json = false;
+  std::string field;
+  std::string qFile;
+};
+
+struct Orientation {
+  std::size_t positive = 0;
+  std::size_t negative = 0;
+  std::size_t degenerate = 0;
+  double sumAbsVolume = 0.0;
+};
+
+Orientation orientationOf(const TetMesh& mesh) {
+  Orientation o;
+  for (const Tet& t : mesh.tets) {
+    const double v = signedVolume(mesh, t);
+    double longest = 0.0;
+    for (int i = 0; i < 4; ++i) {
+      for (int j = i + 1; j < 4; ++j) {
+        longest = std::max(longest, glm::length(glm::dvec3(mesh.positions[t[i]]) -
+                                                glm::dvec3(mesh.positions[t[j]])));
+      }
+    }
+    o.sumAbsVolume += std::fabs(v);
+    if (std::fabs(6.0 * v) <= kDegenerateRelVolume * longest * longest * longest) {
+      ++o.degenerate;
+    } else if (v > 0.0) {
+      ++o.positive;
+    } else {
+      ++o.negative;
+    }
+  }
+  return o;
+}
+
+Json vec3(const glm::dvec3& v) {
+  return Json::array({v.x, v.y, v.z});
+}
+
+std::string formatBytes(std::size_t bytes) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(2) << static_cast<double>(bytes) / (1024.0 * 1024.0)
+      << " MiB";
+  return out.str();
+}
+
+Json meshInfo(const TetMesh& mesh, const std::string& name, double readSeconds) {
+  const Stopwatch build;
+  const MeshTopology topo = buildTopology(mesh);
+  const double buildSeconds = build.seconds();
+  Json j;
+  j["file"] = name;
+  j["kind"] = "tetrahedral mesh";
+  j["vertices"] = mesh.vertexCount();
+  j["tets"] = mesh.tetCount();
+  glm::dvec3 lo(0.0), hi(0.0);
+  if (!mesh.positions.empty()) {
+    lo = hi = glm::dvec3(mesh.positions.front());
+    for (const auto& p : mesh.positions) {
+      lo = glm::min(lo, glm::dvec3(p));
+      hi = glm::max(hi, glm::dvec3(p));
+    }
+  }
+  j["bounds"] = {{"lo", vec3(lo)}, {"hi", vec3(hi)}};
+  Json fields = Json::array();
+  for (const auto& f : mesh.fields) {
+    Json entry{{"name", f.name}};
+    if (!f.values.empty()) {
+      const auto [flo, fhi] = std::minmax_element(f.values.begin(), f.values.end());
+      entry["min"] = *flo;
+      entry["max"] = *fhi;
+    }
+    fields.push_back(entry);
+  }
+  j["fields"] = fields;
+  j["faces"] = topo.faces.size();
+  j["boundary_faces"] = topo.boundaryFaceCount;
+  j["non_manifold_faces"] = topo.nonManifoldFaceCount;
+  const Orientation o = orientationOf(mesh);
+  j["orientation"] = {
+      {"positive", o.positive}, {"negative", o.negative}, {"degenerate", o.degenerate}};
+  j["sum_abs_volume"] = o.sumAbsVolume;
+  const std::size_t total = mesh.bytes() + topo.bytes();
+  j["memory_bytes"] = {
+      {"mesh", mesh.bytes()},
+      {"topology", topo.bytes()},
+      {"total", total},
+      {"per_tet", mesh.tetCount() > 0 ? static_cast<double>(total) / mesh.tetCount() : 0.0}};
+  j["read_seconds"] = readSeconds;
+  j["build_seconds"] = buildSeconds;
+  return j;
+}
+
+Json volumeInfo(const Volume& v, const std::string& name, double readSeconds) {
+  Json j;
+  j["file"] = name;
+  j["kind"] = "rectilinear volume";
+  j["dims"] = Json::array({v.dims.x, v.dims.y, v.dims.z});
+  j["voxels"] = v.voxelCount();
+  j["spacing"] = vec3(v.spacing);
+  j["origin"] = vec3(v.origin);
+  j["bounds"] = {{"lo", vec3(v.origin)},
+                 {"hi", vec3(v.origin + glm::dvec3(glm::max(v.dims - 1, 0)) * v.spacing)}};
+  j["scalar_type"] = scalarTypeName(v.sourceType);
+  Json field{{"name", v.fieldName}};
+  if (!v.voxels.empty()) {
+    const auto [lo, hi] = std::minmax_element(v.voxels.begin(), v.voxels.end());
+    field["min"] = *lo;
+    field["max"] = *hi;
+  }
+  j["fields"] = Json::array({field});
+  j["memory_bytes"] = {{"volume", v.bytes()}, {"total", v.bytes()}};
+  j["read_seconds"] = readSeconds;
+  return j;
+}
+
+std::string number(const Json& j) {
+  if (j.is_number_float()) {
+    std::ostringstream out;
+    out << std::setprecision(7) << j.get<double>();
+    return out.str();
+  }
+  return j.dump();
+}
+
+std::string range(const Json& lo, const Json& hi) {
+  return "[" + number(lo) + ", " + number(hi) + "]";
+}
+
+void printText(const Json& j) {
+  std::ostream& out = std::cout;
+  out << "file: " << j["file"].get<std::string>() << "\n";
+  out << "kind: " << j["kind"].get<std::string>() << "\n";
+  const bool mesh = j.contains("tets");
+  if (mesh) {
+    out << "vertices: " << j["vertices"] << "\n";
+    out << "tets: " << j["tets"] << "\n";
+  } else {
+    out << "dims: " << j["dims"][0] << " x " << j["dims"][1] << " x " << j["dims"][2] << " ("
+        << j["voxels"] << " voxels, " << j["scalar_type"].get<std::string>() << ")\n";
+    out << "spacing: " << number(j["spacing"][0]) << " " << number(j["spacing"][1]) << " "
+        << number(j["spacing"][2]) << "\n";
+  }
+  const Json& b = j["bounds"];
+  out << "bounds: x " << range(b["lo"][0], b["hi"][0]) << "  y " << range(b["lo"][1], b["hi"][1])
+      << "  z " << range(b["lo"][2], b["hi"][2]) << "\n";
+  for (const auto& f : j["fields"]) {
+    out << "field '" << f["name"].get<std::string>() << "': ";
+    if (f.contains("min")) {
+      out << range(f["min"], f["max"]) << "\n";
+    } else {
+      out << "empty\n";
+    }
+  }
+  if (mesh) {
+    out << "faces: " << j["faces"] << "\n";
+    out << "boundary faces: " << j["boundary_faces"] << "\n";
+    out << "non-manifold faces: " << j["non_manifold_faces"] << "\n";
+    const Json& o = j["orientation"];
+    out << "orientation: " << o["positive"] << " positive, " << o["negative"] << " negative, "
+        << o["degenerate"] << " degenerate\n";
+    out << "sum |volume|: " << number(j["sum_abs_volume"]) << "\n";
+    const Json& m = j["memory_bytes"];
+    out << "memory: mesh " << formatBytes(m["mesh"].get<std::size_t>()) << ", topology "
+        << formatBytes(m["topology"].get<std::size_t>()) << ", total "
+        << formatBytes(m["total"].get<std::size_t>()) << " (" << std::fixed << std::setprecision(1)
+        << m["per_tet"].get<double>() << " bytes/tet)\n";
+    out << std::defaultfloat;
+  } else {
+    out << "memory: " << formatBytes(j["memory_bytes"]["total"].get<std::size_t>()) << "\n";
+  }
+  out << std::fixed << std::setprecision(3) << "read seconds: " << j["read_seconds"].get<double>();
+  if (mesh) out << ", build seconds: " << j["build_seconds"].get<double>();
+  out << "\n" << std::defaultfloat;
+}
+
+void runInfo(const InfoOptions& o) {
+  if (o.builtin == !o.file.empty()) {
+    throw UsageError(o.builtin ? "give either FILE or --builtin, not both"
+                               : "info needs a FILE or --builtin (see volflow info --help)");
+  }
+  Json j;
+  const Stopwatch read;
+  if (o.builtin) {
+    if (!o.field.empty() || !o.qFile.empty()) throw UsageError("--field and --q need a FILE");
+    const TetMesh mesh = makeSpxStyleMesh();
+    j = meshInfo(mesh, "<built-in SPX-style mesh>", read.seconds());
+  } else {
+    const std::filesystem::path path(o.file);
+    if (!std::filesystem::exists(path)) throw DataError(o.file + ": no such file");
+    if (isVolumeFile(path)) {
+      if (!o.qFile.empty()) throw UsageError("--q is for PLOT3D meshes, not volumes");
+      const Volume v = readVolume(path);
+      if (!o.field.empty() && o.field != v.fieldName) {
+        throw DataError(o.file + ": no field named '" + o.field + "' (have: " + v.fieldName + ")");
+      }
+      j = volumeInfo(v, o.file, read.seconds());
+    } else {
+      MeshReadOptions options;
+      if (!o.field.empty()) options.plot3dField = o.field;
+      options.plot3dQ = o.qFile;
+      const TetMesh mesh = readMesh(path, options);
+      j = meshInfo(mesh, o.file, read.seconds());
+    }
+  }
+  if (o.json) {
+    std::cout << j.dump(2) << "\n";
+  } else {
+    printText(j);
+  }
+}
+
+}  // namespace
 
 void addInfoCommand(CLI::App& root) {
-  auto* sub = root.add_subcommand("info", "info (being built)");
-  sub->callback([] { throw UsageError("'info' is not built yet"); });
+  auto* sub = root.add_subcommand(
+      "info", "Counts, bounds, scalar ranges, faces, orientation and memory of a mesh or volume");
+  auto o = std::make_shared<InfoOptions>();
+  sub->add_option("file", o->file, "mesh (.off, .vtk, .vtu, PLOT3D *xyz.bin) or volume file");
+  sub->add_flag("--builtin", o->builtin, "describe the built-in SPX-style mesh");
+  sub->add_flag("--json", o->json, "machine-readable output");
+  sub->add_option("--field", o->field, "PLOT3D: the q variable (density, pressure, ...)");
+  sub->add_option("--q", o->qFile, "PLOT3D: the q file (default: derived from the xyz name)");
+  sub->callback([o] { runInfo(*o); });
 }
 
 }  // namespace vf::app

@@ -1,11 +1,121 @@
+// `volflow mesh subdivide|convert`: mesh files in, .vtu/.off out (written atomically by the
+// writers, so a failed run never clobbers an existing output).
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+
 #include "apps/commands.h"
+#include "datasets/generators.h"
+#include "datasets/mesh_io.h"
 #include "engine/error.h"
+#include "engine/stats.h"
 
 namespace vf::app {
+namespace {
+
+struct MeshOptions {
+  std::string input;
+  std::string output;
+  int levels = 1;
+  std::string field;
+  std::string qFile;
+};
+
+bool isPlot3d(const std::filesystem::path& path) {
+  std::string name = path.filename().string();
+  std::transform(name.begin(), name.end(), name.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return name.size() >= 7 && name.compare(name.size() - 7, 7, "xyz.bin") == 0;
+}
+
+// Refuses an output name no writer takes before any work is done.
+void checkOutputName(const std::string& output) {
+  std::string ext = std::filesystem::path(output).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext != ".vtu" && ext != ".off") {
+    throw UsageError(output + ": unknown output mesh format (expected .vtu or .off)");
+  }
+}
+
+TetMesh readInput(const MeshOptions& o) {
+  const std::filesystem::path path(o.input);
+  if (!std::filesystem::exists(path)) throw DataError(o.input + ": no such file");
+  const bool plot3d = isPlot3d(path);
+  if (!o.qFile.empty() && !plot3d) throw UsageError("--q is only for PLOT3D (*xyz.bin) inputs");
+  MeshReadOptions options;
+  options.plot3dQ = o.qFile;
+  if (plot3d && !o.field.empty()) options.plot3dField = o.field;
+  TetMesh mesh = readMesh(path, options);
+  if (!plot3d && !o.field.empty()) {
+    // Other formats may carry several fields: keep the one asked for.
+    const ScalarField* kept = nullptr;
+    try {
+      kept = &mesh.field(o.field);
+    } catch (const DataError& e) {
+      std::string message = e.what();
+      const std::string key = "key 'field'";
+      if (message.compare(0, key.size(), key) == 0) message.replace(0, key.size(), "--field");
+      throw DataError(o.input + ": " + message);
+    }
+    ScalarField only = *kept;
+    mesh.fields.clear();
+    mesh.fields.push_back(std::move(only));
+  }
+  return mesh;
+}
+
+void report(const TetMesh& mesh, const std::string& output, double seconds) {
+  std::cout << "wrote " << output << ": " << mesh.vertexCount() << " vertices, " << mesh.tetCount()
+            << " tets, " << mesh.fields.size() << " field(s) in " << seconds << " s\n";
+}
+
+void runSubdivide(const MeshOptions& o) {
+  checkOutputName(o.output);
+  const Stopwatch watch;
+  const TetMesh mesh = readInput(o);
+  const TetMesh fine = subdivideMesh(mesh, o.levels);
+  writeMesh(fine, o.output);
+  report(fine, o.output, watch.seconds());
+}
+
+void runConvert(const MeshOptions& o) {
+  checkOutputName(o.output);
+  const Stopwatch watch;
+  const TetMesh mesh = readInput(o);
+  writeMesh(mesh, o.output);
+  report(mesh, o.output, watch.seconds());
+}
+
+void addCommonOptions(CLI::App* sub, MeshOptions& o) {
+  sub->add_option("input", o.input, "input mesh (.off, .vtk, .vtu, PLOT3D *xyz.bin)")->required();
+  sub->add_option("-o,--output", o.output, "output mesh (.vtu or .off)")->required();
+  sub->add_option("--field", o.field,
+                  "PLOT3D: the q variable (density, velocity_magnitude, pressure, energy, "
+                  "momentum_x|y|z); other formats: keep only this field");
+  sub->add_option("--q", o.qFile, "PLOT3D: the q file (default: derived from the xyz name)");
+}
+
+}  // namespace
 
 void addMeshCommand(CLI::App& root) {
-  auto* sub = root.add_subcommand("mesh", "mesh (being built)");
-  sub->callback([] { throw UsageError("'mesh' is not built yet"); });
+  auto* mesh = root.add_subcommand("mesh", "Mesh tools: 1:8 subdivision and format conversion");
+  mesh->require_subcommand(1);
+  auto subdivideOptions = std::make_shared<MeshOptions>();
+  auto* subdivide = mesh->add_subcommand(
+      "subdivide", "Split every tet into 8 (edge midpoints; the field is unchanged), N times");
+  addCommonOptions(subdivide, *subdivideOptions);
+  subdivide->add_option("--levels", subdivideOptions->levels, "subdivision levels (each x8 tets)")
+      ->check(CLI::Range(0, 6));
+  subdivide->callback([subdivideOptions] { runSubdivide(*subdivideOptions); });
+
+  auto convertOptions = std::make_shared<MeshOptions>();
+  auto* convert = mesh->add_subcommand("convert", "Read any supported mesh and write .vtu or .off");
+  addCommonOptions(convert, *convertOptions);
+  convert->callback([convertOptions] { runConvert(*convertOptions); });
 }
 
 }  // namespace vf::app

@@ -1,11 +1,308 @@
+// `volflow render`: scene -> data -> renderer -> image file(s), with optional run statistics.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <numbers>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <glm/geometric.hpp>
+#include <nlohmann/json.hpp>
+
 #include "apps/commands.h"
+#include "datasets/scene_loader.h"
+#include "engine/atomic_file.h"
 #include "engine/error.h"
+#include "engine/flow_graph.h"
+#include "engine/image_io.h"
+#include "engine/renderer.h"
+#include "engine/scene.h"
+#include "engine/stats.h"
 
 namespace vf::app {
+namespace {
+
+using Json = nlohmann::json;
+
+constexpr const char* kWhere = "command line";
+
+struct RenderArgs {
+  std::string scene;
+  std::string output = "volflow.png";
+  std::string size;
+  std::string stats;
+  int frames = 1;
+  double orbitDeg = 360.0;
+  // (render option key, value) from the flags, applied after the scene's "render" block. Each key
+  // is set once, so the order only matters for --tiles then --tile-size (the size wins).
+  std::vector<std::pair<std::string, std::string>> options;
+  std::vector<std::string> extraOptions;  // --option KEY=VALUE
+};
+
+// "512x384" -> (512, 384); the range check is validateImageSize's.
+std::pair<int, int> parseSize(const std::string& text) {
+  const std::size_t x = text.find('x');
+  auto number = [&](const std::string& part) {
+    std::size_t used = 0;
+    long long v = 0;
+    try {
+      v = std::stoll(part, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (part.empty() || used != part.size()) {
+      throw UsageError("--size '" + text + "': expected WIDTHxHEIGHT, e.g. 512x512");
+    }
+    return static_cast<int>(std::max<long long>(std::min<long long>(v, 1LL << 30), -1));
+  };
+  if (x == std::string::npos) throw UsageError("--size '" + text + "': expected WIDTHxHEIGHT");
+  return {number(text.substr(0, x)), number(text.substr(x + 1))};
+}
+
+// out.png -> out_0007.png for frame 7 of a sequence.
+std::filesystem::path framePath(const std::filesystem::path& output, int frame, int frames) {
+  if (frames == 1) return output;
+  char index[16];
+  std::snprintf(index, sizeof index, "_%04d", frame);
+  return output.parent_path() / (output.stem().string() + index + output.extension().string());
+}
+
+// The camera turned about its view-up axis through the focal point (Rodrigues' rotation).
+Camera orbit(const Camera& camera, double angleDeg) {
+  const double a = angleDeg * std::numbers::pi / 180.0;
+  const glm::dvec3 k = glm::normalize(camera.viewUp);
+  const glm::dvec3 v = camera.position - camera.focalPoint;
+  const glm::dvec3 rotated =
+      v * std::cos(a) + glm::cross(k, v) * std::sin(a) + k * glm::dot(k, v) * (1.0 - std::cos(a));
+  Camera out = camera;
+  out.position = camera.focalPoint + rotated;
+  return out;
+}
+
+Json statsJson(const RunStats& s) {
+  Json j;
+  j["seconds"] = s.seconds;
+  j["counts"] = s.counts;
+  j["values"] = s.values;
+  j["thread_busy_seconds"] = s.threadBusySeconds;
+  j["load_imbalance"] = s.loadImbalance();
+  return j;
+}
+
+Json optionsJson(const RenderOptions& o) {
+  Json j;
+  j["method"] = toString(o.method);
+  j["index"] = toString(o.index);
+  j["integrator"] = toString(o.integrator.kind);
+  j["partial_table_size"] = o.integrator.partialTableSize;
+  j["preintegrated_table_size"] = o.integrator.preintegratedTableSize;
+  j["tiles"] = std::to_string(o.tilesX) + "x" + std::to_string(o.tilesY);
+  j["tile_size"] = o.tileSizePx;
+  j["threads"] = o.threads;
+  j["early_compositing"] = o.earlyCompositing;
+  j["early_termination"] = o.earlyTerminationAlpha;
+  j["bricks"] = std::to_string(o.bricksX) + "x" + std::to_string(o.bricksY) + "x" +
+                std::to_string(o.bricksZ);
+  j["step"] = o.stepVoxels;
+  j["blend"] = toString(o.blend);
+  j["octree_leaf_capacity"] = o.octree.leafCapacity;
+  j["octree_max_depth"] = o.octree.maxDepth;
+  return j;
+}
+
+void writeTextAtomically(const std::filesystem::path& path, const std::string& text) {
+  AtomicFile file(path);
+  {
+    std::ofstream out(file.temporaryPath(), std::ios::binary);
+    out << text;
+    out.flush();
+    if (!out) throw DataError(path.string() + ": cannot write");
+  }
+  file.commit();
+}
+
+void runRender(const RenderArgs& args) {
+  if (args.frames < 1) throw UsageError("--frames must be at least 1");
+  if (!std::isfinite(args.orbitDeg)) throw UsageError("--orbit must be a finite number of degrees");
+  const std::filesystem::path output = args.output;
+  checkWritableImagePath(output);
+
+  Scene scene = args.scene.empty() ? builtInScene() : parseSceneFile(args.scene);
+  RenderOptions options = scene.render;
+  for (const auto& [key, value] : args.options) setRenderOption(options, key, value, kWhere);
+  for (const std::string& kv : args.extraOptions) {
+    const std::size_t eq = kv.find('=');
+    if (eq == std::string::npos) throw UsageError("--option '" + kv + "': expected KEY=VALUE");
+    setRenderOption(options, kv.substr(0, eq), kv.substr(eq + 1), kWhere);
+  }
+  if (!args.size.empty()) {
+    const auto [w, h] = parseSize(args.size);
+    validateImageSize(w, h, kWhere);
+    scene.widthPx = w;
+    scene.heightPx = h;
+  }
+  validateImageSize(scene.widthPx, scene.heightPx, scene.sourceName);
+
+  const ThreadLimit threadLimit(options.threads);
+  const Stopwatch loadWatch;
+  const SceneData data = args.scene.empty() ? loadBuiltInData(scene) : loadSceneData(scene);
+  const double loadSeconds = loadWatch.seconds();
+  const Camera camera = sceneCamera(scene, data);
+  validateCamera(camera, scene.sourceName.c_str());
+
+  RunStats setupStats;
+  setupStats.add("load", loadSeconds);
+  const Stopwatch setupWatch;
+  const auto renderer = makeRenderer(data, options, setupStats);
+  const double setupSeconds = setupWatch.seconds();
+
+  const int frames = args.frames;
+  std::vector<Camera> cameras;
+  for (int f = 0; f < frames; ++f) {
+    cameras.push_back(frames == 1 ? camera : orbit(camera, args.orbitDeg * f / frames));
+  }
+  // Every frame goes to a temporary first; all are renamed into place only once every frame has
+  // rendered and been written, so a failure leaves no output and clobbers nothing.
+  std::vector<std::unique_ptr<AtomicFile>> files;
+  for (int f = 0; f < frames; ++f) {
+    files.push_back(std::make_unique<AtomicFile>(framePath(output, f, frames)));
+  }
+  std::vector<Image> images(frames);
+  std::vector<RunStats> frameStats(frames);
+  std::vector<double> renderSeconds(frames, 0.0), writeSeconds(frames, 0.0);
+  std::vector<double> startAt(frames, 0.0), doneAt(frames, 0.0);
+  const Stopwatch wall;
+  auto render = [&](std::size_t f) {
+    startAt[f] = wall.seconds();
+    const Stopwatch watch;
+    images[f] = renderer->renderFrame(View(cameras[f], scene.widthPx, scene.heightPx), frameStats[f]);
+    renderSeconds[f] = watch.seconds();
+  };
+  auto write = [&](std::size_t f) {
+    const Stopwatch watch;
+    writeImageFile(images[f], files[f]->temporaryPath());
+    images[f] = Image();
+    writeSeconds[f] = watch.seconds();
+    doneAt[f] = wall.seconds();
+  };
+  RunStats pipelineStats;
+  if (frames == 1) {
+    render(0);
+    write(0);
+  } else {
+    // Rendering frame n + 1 overlaps writing frame n; at most three frames are held at once.
+    GraphOptions graph;
+    graph.maxInFlight = 3;
+    runLinearGraph(static_cast<std::size_t>(frames),
+                   {StageSpec{"render", 2, false, render}, StageSpec{"write", 1, true, write}},
+                   graph, &pipelineStats);
+  }
+  const double wallSeconds = wall.seconds();
+  for (auto& file : files) file->commit();
+
+  const double tets = data.mesh ? static_cast<double>(data.mesh->tets.size()) : 0.0;
+  double renderTotal = 0.0;
+  for (int f = 0; f < frames; ++f) {
+    renderTotal += renderSeconds[f];
+    if (tets > 0.0 && renderSeconds[f] > 0.0) {
+      frameStats[f].values["tets_per_second"] = tets / renderSeconds[f];
+    }
+  }
+  std::cout << "volflow: wrote " << framePath(output, 0, frames).string()
+            << (frames > 1 ? " ... " + framePath(output, frames - 1, frames).string() : "")
+            << " (" << scene.widthPx << "x" << scene.heightPx << ", " << toString(options.method)
+            << ", " << renderTotal / frames << " s per frame)\n";
+
+  if (args.stats.empty()) return;
+  Json j;
+  j["scene"] = scene.sourceName;
+  j["image"] = {{"width", scene.widthPx}, {"height", scene.heightPx}};
+  j["options"] = optionsJson(options);
+  j["threads"] = maxConcurrency();
+  if (data.mesh) {
+    j["data"] = {{"tets", data.mesh->tets.size()}, {"vertices", data.mesh->positions.size()}};
+  } else if (data.volume) {
+    j["data"] = {{"voxels", data.volume->voxels.size()}};
+  }
+  j["setup"] = statsJson(setupStats);
+  j["setup"]["seconds_total"] = setupSeconds;
+  Json frameList = Json::array();
+  for (int f = 0; f < frames; ++f) {
+    Json fj = statsJson(frameStats[f]);
+    fj["file"] = framePath(output, f, frames).string();
+    fj["render_seconds"] = renderSeconds[f];
+    fj["write_seconds"] = writeSeconds[f];
+    fj["latency_seconds"] = doneAt[f] - startAt[f];
+    frameList.push_back(fj);
+  }
+  j["frames"] = frameList;
+  Json summary;
+  summary["frames"] = frames;
+  summary["wall_seconds"] = wallSeconds;
+  summary["mean_render_seconds"] = renderTotal / frames;
+  summary["sustained_fps"] = wallSeconds > 0.0 ? frames / wallSeconds : 0.0;
+  if (tets > 0.0 && renderTotal > 0.0) summary["tets_per_second"] = tets * frames / renderTotal;
+  RunStats all;
+  for (const RunStats& s : frameStats) all.merge(s);
+  summary["thread_busy_seconds"] = all.threadBusySeconds;
+  summary["load_imbalance"] = all.loadImbalance();
+  if (frames > 1) summary["pipeline"] = statsJson(pipelineStats);
+  summary["peak_rss_bytes"] = peakResidentBytes();
+  j["summary"] = summary;
+  writeTextAtomically(args.stats, j.dump(2) + "\n");
+}
+
+}  // namespace
 
 void addRenderCommand(CLI::App& root) {
-  auto* sub = root.add_subcommand("render", "render (being built)");
-  sub->callback([] { throw UsageError("'render' is not built yet"); });
+  auto args = std::make_shared<RenderArgs>();
+  auto* sub = root.add_subcommand(
+      "render",
+      "Render a scene (tetrahedral mesh or volume) to a PNG (8-bit, straight alpha) or EXR "
+      "(float, premultiplied). Without a scene, renders the built-in SPX-style scene.");
+  sub->add_option("scene", args->scene, "Scene JSON file (default: the built-in scene)");
+  sub->add_option("-o,--output", args->output,
+                  "Output image, .png or .exr (default volflow.png); with --frames N the files "
+                  "are NAME_0000.EXT ... NAME_{N-1}.EXT");
+  sub->add_option("--size", args->size, "Image size WIDTHxHEIGHT (overrides the scene's image)");
+  sub->add_option("--stats", args->stats, "Write run statistics (JSON) to this file");
+  sub->add_option("--frames", args->frames, "Render N frames orbiting the focal point");
+  sub->add_option("--orbit", args->orbitDeg,
+                  "Degrees the N frames turn about view_up in total (default 360)");
+  struct Flag {
+    const char* flag;
+    const char* key;
+    const char* help;
+  };
+  static const Flag kFlags[] = {
+      {"--method", "method", "zsweep | reference | raycast | bricks"},
+      {"--index", "index", "Spatial index: octree | bvh | none"},
+      {"--tiles", "tiles", "Tile grid, e.g. 16x16"},
+      {"--tile-size", "tile_size", "Square tiles of N pixels (overrides --tiles)"},
+      {"--threads", "threads", "Worker threads (0: all cores)"},
+      {"--integrator", "integrator", "exact | partial | preintegrated | midpoint"},
+      {"--early-compositing", "early_compositing", "on | off"},
+      {"--bricks", "bricks", "Brick grid for volumes, e.g. 2x2x2"},
+      {"--step", "step", "Volume sample step in voxels"},
+      {"--blend", "blend", "Brick blending schedule: pipeline | tree"},
+  };
+  for (const Flag& f : kFlags) {
+    const std::string key = f.key;
+    sub->add_option_function<std::string>(
+        f.flag, [args, key](const std::string& value) { args->options.emplace_back(key, value); },
+        f.help);
+  }
+  sub->add_option("--option", args->extraOptions,
+                  "Any other render option as KEY=VALUE (e.g. early_termination=0.99, "
+                  "partial_table_size=512); repeatable")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  sub->callback([args] { runRender(*args); });
 }
 
 }  // namespace vf::app

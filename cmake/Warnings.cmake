@@ -1,5 +1,10 @@
 add_library(vf_warnings INTERFACE)
 target_compile_options(vf_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+# GCC 12 reports -Wrestrict inside libstdc++ for `"literal" + std::string` at -O2+ (GCC bug
+# 105329), a false positive that would fail -Werror builds.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(vf_warnings INTERFACE -Wno-restrict)
+endif()
 if(VF_WERROR)
   target_compile_options(vf_warnings INTERFACE -Werror)
 endif()

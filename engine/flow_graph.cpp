@@ -30,6 +30,9 @@ void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
   std::mutex errorMutex;
   std::exception_ptr firstError;
   oneapi::tbb::enumerable_thread_specific<ThreadTimes> times;
+  // Each element is written only by the stages of its own item, which run one after another.
+  const bool recordItems = options.recordItemSeconds && stats != nullptr;
+  std::vector<double> itemSeconds(recordItems ? itemCount : 0, 0.0);
 
   std::size_t next = 0;
   flow::input_node<std::size_t> source(graph, [&](oneapi::tbb::flow_control& control) {
@@ -78,6 +81,7 @@ void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
           const double elapsed = watch.seconds();
           local.stageSeconds[s] += elapsed;
           local.busySeconds += elapsed;
+          if (!itemSeconds.empty()) itemSeconds[item] += elapsed;
           return item;
         }));
     flow::make_edge(*tail, *nodes.back());
@@ -102,6 +106,10 @@ void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
       stats->threadBusySeconds.resize(t.index + 1, 0.0);
     }
     stats->threadBusySeconds[t.index] += t.busySeconds;
+  }
+  if (!itemSeconds.empty()) {
+    if (stats->workItemSeconds.size() < itemCount) stats->workItemSeconds.resize(itemCount, 0.0);
+    for (std::size_t i = 0; i < itemCount; ++i) stats->workItemSeconds[i] += itemSeconds[i];
   }
 }
 

@@ -26,6 +26,8 @@ struct StageSpec {
 
 struct GraphOptions {
   std::size_t maxInFlight = 0;  // items between source and the last stage (0: unlimited)
+  // Adds each item's summed stage time to stats->workItemSeconds (per-tile costs for the bench).
+  bool recordItemSeconds = false;
 };
 
 // Runs every item through every stage. Adds each stage's summed time to stats->seconds[name]

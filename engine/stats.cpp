@@ -26,6 +26,12 @@ void RunStats::merge(const RunStats& other) {
   for (std::size_t i = 0; i < other.threadBusySeconds.size(); ++i) {
     threadBusySeconds[i] += other.threadBusySeconds[i];
   }
+  if (workItemSeconds.size() < other.workItemSeconds.size()) {
+    workItemSeconds.resize(other.workItemSeconds.size(), 0.0);
+  }
+  for (std::size_t i = 0; i < other.workItemSeconds.size(); ++i) {
+    workItemSeconds[i] += other.workItemSeconds[i];
+  }
 }
 
 std::size_t peakResidentBytes() {

@@ -1,10 +1,99 @@
-#include "engine/error.h"
+#include <algorithm>
+
+#include "engine/flow_graph.h"
+#include "engine/stats.h"
 #include "passes/methods.h"
+#include "passes/raycast/raycast_passes.h"
 
 namespace vf {
+namespace {
 
-std::unique_ptr<Renderer> makeRaycastRenderer(const SceneData&, const RenderOptions&, RunStats&) {
-  throw UsageError("method 'raycast' is not built yet");
+// Early termination at alpha 1 would never fire in floating point; stopping when the remaining
+// transmittance is below this changes a pixel by at most that much (colors are at most 1).
+constexpr double kOpaqueTransmittance = 1e-6;
+
+class RaycastRenderer final : public Renderer {
+ public:
+  RaycastRenderer(std::unique_ptr<detail::RaycastScene> scene, const RenderOptions& options)
+      : scene_(std::move(scene)), options_(options) {}
+
+  Image renderFrame(const View& view, RunStats& stats) const override {
+    const Stopwatch frameWatch;
+    Image image(view.widthPx(), view.heightPx());
+    if (image.width <= 0 || image.height <= 0) return image;
+    const std::vector<detail::PixelRect> tiles = tileGrid(image.width, image.height);
+    const double stopAlpha = std::min(options_.earlyTerminationAlpha, 1.0 - kOpaqueTransmittance);
+
+    PerThread<detail::RaycastCounts> counts;
+    std::vector<StageSpec> stages;
+    stages.push_back(StageSpec{"raycast_tiles", 0, false, [&](std::size_t item) {
+                                 detail::castTile(*scene_, view, tiles[item], stopAlpha, image,
+                                                  scratch_.local(), counts.local());
+                               }});
+    GraphOptions graphOptions;
+    graphOptions.recordItemSeconds = true;
+    runLinearGraph(tiles.size(), stages, graphOptions, &stats);
+
+    int64_t rays = 0, intersections = 0, segments = 0;
+    counts.forEach([&](const detail::RaycastCounts& s) {
+      rays += s.rays;
+      intersections += s.intersections;
+      segments += s.segments;
+    });
+    stats.count("rays", rays);
+    stats.count("intersections", intersections);
+    stats.count("segments", segments);
+    stats.count("tiles", static_cast<int64_t>(tiles.size()));
+    const double seconds = frameWatch.seconds();
+    stats.add("frame", seconds);
+    if (seconds > 0.0) {
+      stats.values["tets_per_second"] = static_cast<double>(scene_->mesh->tetCount()) / seconds;
+    }
+    return image;
+  }
+
+ private:
+  // The options' tile grid (or square tiles of tileSizePx), with tile edges moved down to the
+  // packet lattice; tiles left empty by that are dropped.
+  std::vector<detail::PixelRect> tileGrid(int width, int height) const {
+    int tilesX = options_.tilesX;
+    int tilesY = options_.tilesY;
+    if (options_.tileSizePx > 0) {
+      tilesX = (width + options_.tileSizePx - 1) / options_.tileSizePx;
+      tilesY = (height + options_.tileSizePx - 1) / options_.tileSizePx;
+    }
+    tilesX = std::clamp(tilesX, 1, width);
+    tilesY = std::clamp(tilesY, 1, height);
+    const auto edge = [](int size, int parts, int i) {
+      if (i == parts) return size;
+      const auto e = static_cast<int>(static_cast<long long>(size) * i / parts);
+      return e - e % detail::kBlockSidePx;
+    };
+    std::vector<detail::PixelRect> tiles;
+    tiles.reserve(static_cast<std::size_t>(tilesX) * tilesY);
+    for (int ty = 0; ty < tilesY; ++ty) {
+      for (int tx = 0; tx < tilesX; ++tx) {
+        const detail::PixelRect tile{edge(width, tilesX, tx), edge(height, tilesY, ty),
+                                     edge(width, tilesX, tx + 1), edge(height, tilesY, ty + 1)};
+        if (tile.x0 < tile.x1 && tile.y0 < tile.y1) tiles.push_back(tile);
+      }
+    }
+    return tiles;
+  }
+
+  std::unique_ptr<detail::RaycastScene> scene_;
+  RenderOptions options_;
+  // Hit and span buffers grow to the largest ray seen and are reused by later tiles and frames.
+  // A thread runs one tile at a time, so frames rendered concurrently cannot share a buffer.
+  mutable PerThread<detail::RaycastScratch> scratch_;
+};
+
+}  // namespace
+
+std::unique_ptr<Renderer> makeRaycastRenderer(const SceneData& data, const RenderOptions& options,
+                                              RunStats& setupStats) {
+  return std::make_unique<RaycastRenderer>(detail::setupRaycastScene(data, options, setupStats),
+                                           options);
 }
 
 }  // namespace vf

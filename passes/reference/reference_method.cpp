@@ -1,10 +1,123 @@
+// `--method reference`: the exact reference for tetrahedral meshes (passes/reference/README.md).
+// Setup converts the mesh to double once; each frame bins the faces on screen, locates the eye,
+// and traces every pixel, bins in parallel over oneTBB workers.
+#include <algorithm>
+
+#include <glm/geometric.hpp>
+#include <oneapi/tbb/blocked_range2d.h>
+#include <oneapi/tbb/parallel_for.h>
+
 #include "engine/error.h"
+#include "engine/flow_graph.h"
 #include "passes/methods.h"
+#include "passes/reference/reference_passes.h"
 
 namespace vf {
+namespace {
 
-std::unique_ptr<Renderer> makeReferenceRenderer(const SceneData&, const RenderOptions&, RunStats&) {
-  throw UsageError("method 'reference' is not built yet");
+// Screen bins of 8 x 8 pixels: small enough that a bin's face list is close to the faces each of
+// its pixels really crosses, large enough that a face lands in few bins.
+constexpr int kBinSizePx = 8;
+// Hits whose depths differ by less than this fraction of the scene's extent are one tie group.
+// Rounding spreads a tie over ~1e-15 of the coordinates' magnitude; real distinct hits closer
+// than 1e-10 of the scene would bound slivers whose contribution is below double rounding.
+constexpr double kTieFraction = 1e-10;
+
+class ReferenceRenderer final : public Renderer {
+ public:
+  ReferenceRenderer(const SceneData& data, const RenderOptions& options, RunStats& setupStats)
+      : data_(data) {
+    const Stopwatch watch;
+    const TetMesh& mesh = *data.mesh;
+    const ScalarField& field = data.scalars != nullptr ? *data.scalars : mesh.field("");
+    if (field.values.size() != mesh.positions.size()) {
+      throw DataError("field '" + field.name + "': " + std::to_string(field.values.size()) +
+                      " values for " + std::to_string(mesh.positions.size()) + " vertices");
+    }
+    if (data.topology == nullptr) {
+      ownTopology_ = std::make_shared<MeshTopology>(buildTopology(mesh));
+      data_.topology = ownTopology_;
+    }
+    mesh_.mesh = data.mesh.get();
+    mesh_.topology = data_.topology.get();
+    mesh_.positions.resize(mesh.positions.size());
+    mesh_.scalars.resize(mesh.positions.size());
+    for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+      mesh_.positions[v] = glm::dvec3(mesh.positions[v]);
+      mesh_.scalars[v] = field.values[v];
+    }
+    if (!mesh_.positions.empty()) {
+      mesh_.boundsLo = mesh_.boundsHi = mesh_.positions[0];
+      for (const glm::dvec3& p : mesh_.positions) {
+        mesh_.boundsLo = glm::min(mesh_.boundsLo, p);
+        mesh_.boundsHi = glm::max(mesh_.boundsHi, p);
+      }
+    }
+    integrator_ = makeIntegrator(data.transferFunction, options.integrator);
+    setupStats.add("reference_setup", watch.seconds());
+    setupStats.count("tets", static_cast<int64_t>(mesh.tets.size()));
+    setupStats.count("faces", static_cast<int64_t>(mesh_.topology->faces.size()));
+  }
+
+  Image renderFrame(const View& view, RunStats& stats) const override {
+    Image image(view.widthPx(), view.heightPx());
+    if (mesh_.positions.empty()) return image;
+
+    Stopwatch watch;
+    const detail::FaceBins bins = detail::binFaces(mesh_, view, kBinSizePx);
+    const detail::EyeCells eye = detail::locateEye(mesh_, view);
+    stats.add("face_setup", watch.seconds());
+    stats.count("faces_binned", static_cast<int64_t>(bins.faces.size()));
+    stats.count("faces_everywhere", static_cast<int64_t>(bins.everywhere.size()));
+
+    const glm::dvec3 centre = 0.5 * (mesh_.boundsLo + mesh_.boundsHi);
+    const double scale =
+        glm::length(mesh_.boundsHi - mesh_.boundsLo) + glm::length(view.eye() - centre);
+    const detail::TraceContext context{&mesh_,          &view, &bins, &eye, integrator_.get(),
+                                       kTieFraction * scale};
+    PerThread<detail::TraceScratch> scratch;
+    watch = Stopwatch();
+    oneapi::tbb::parallel_for(
+        oneapi::tbb::blocked_range2d<int>(0, bins.binsY, 1, 0, bins.binsX, 1),
+        [&](const oneapi::tbb::blocked_range2d<int>& r) {
+          detail::TraceScratch& local = scratch.local();
+          if (local.worker < 0) local.worker = workerIndex();
+          const Stopwatch busy;
+          for (int by = r.rows().begin(); by != r.rows().end(); ++by) {
+            for (int bx = r.cols().begin(); bx != r.cols().end(); ++bx) {
+              detail::traceBin(context, bx, by, local, image);
+            }
+          }
+          local.busySeconds += busy.seconds();
+        });
+    stats.add("trace", watch.seconds());
+    scratch.forEach([&](detail::TraceScratch& local) {
+      stats.count("intersections", local.intersections);
+      stats.count("segments", local.segments);
+      if (local.worker < 0) return;
+      if (stats.threadBusySeconds.size() <= static_cast<std::size_t>(local.worker)) {
+        stats.threadBusySeconds.resize(local.worker + 1, 0.0);
+      }
+      stats.threadBusySeconds[local.worker] += local.busySeconds;
+    });
+    stats.count("pixels", static_cast<int64_t>(view.widthPx()) * view.heightPx());
+    return image;
+  }
+
+ private:
+  SceneData data_;
+  std::shared_ptr<const MeshTopology> ownTopology_;
+  detail::ReferenceMesh mesh_;
+  std::unique_ptr<Integrator> integrator_;
+};
+
+}  // namespace
+
+std::unique_ptr<Renderer> makeReferenceRenderer(const SceneData& data, const RenderOptions& options,
+                                                RunStats& setupStats) {
+  if (data.volume) return makeVolumeReferenceRenderer(data, options, setupStats);
+  if (!data.mesh) throw DataError("method 'reference': the scene has neither a mesh nor a volume");
+  return std::make_unique<ReferenceRenderer>(data, options, setupStats);
 }
 
 }  // namespace vf

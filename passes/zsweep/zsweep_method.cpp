@@ -1,10 +1,238 @@
+// Wiring of the tile-parallel ZSWEEP (DESIGN.md "The flow graphs", tetrahedral frame): the
+// spatial index is built once; each frame runs face setup in parallel over faces, then a linear
+// flow graph over tiles taken dynamically by the workers: query -> sweep -> write.
+#include <algorithm>
+#include <memory>
+#include <mutex>
+
 #include "engine/error.h"
+#include "engine/flow_graph.h"
+#include "engine/integrator.h"
+#include "engine/large_array.h"
+#include "engine/spatial_index.h"
 #include "passes/methods.h"
+#include "passes/zsweep/zsweep_types.h"
 
 namespace vf {
+namespace {
 
-std::unique_ptr<Renderer> makeZSweepRenderer(const SceneData&, const RenderOptions&, RunStats&) {
-  throw UsageError("method 'zsweep' is not built yet");
+using detail::SweepCounters;
+using detail::SweepItem;
+using detail::SweepScratch;
+using detail::TileRect;
+
+std::vector<TileRect> makeTiles(int widthPx, int heightPx, const RenderOptions& options) {
+  std::vector<int> xs, ys;
+  if (options.tileSizePx > 0) {
+    for (int x = 0; x < widthPx; x += options.tileSizePx) xs.push_back(x);
+    for (int y = 0; y < heightPx; y += options.tileSizePx) ys.push_back(y);
+    xs.push_back(widthPx);
+    ys.push_back(heightPx);
+  } else {
+    const int nx = std::clamp(options.tilesX, 1, widthPx);
+    const int ny = std::clamp(options.tilesY, 1, heightPx);
+    for (int k = 0; k <= nx; ++k) xs.push_back(static_cast<int>(static_cast<long long>(k) * widthPx / nx));
+    for (int k = 0; k <= ny; ++k) ys.push_back(static_cast<int>(static_cast<long long>(k) * heightPx / ny));
+  }
+  std::vector<TileRect> tiles;
+  for (std::size_t ty = 0; ty + 1 < ys.size(); ++ty) {
+    for (std::size_t tx = 0; tx + 1 < xs.size(); ++tx) {
+      tiles.push_back(TileRect{xs[tx], ys[ty], xs[tx + 1], ys[ty + 1]});
+    }
+  }
+  return tiles;
+}
+
+// Output buffers of the tiles between their sweep and their write: at most as many as tiles in
+// flight, reused within the frame, so a frame allocates a few tiles' worth instead of an image.
+class TileBuffers {
+ public:
+  std::vector<glm::vec4>* acquire(std::size_t pixels) {
+    std::vector<glm::vec4>* buffer = nullptr;
+    {
+      const std::lock_guard lock(mutex_);
+      if (free_.empty()) {
+        buffers_.push_back(std::make_unique<std::vector<glm::vec4>>());
+        buffer = buffers_.back().get();
+      } else {
+        buffer = free_.back();
+        free_.pop_back();
+      }
+    }
+    buffer->resize(pixels);
+    return buffer;
+  }
+
+  void release(std::vector<glm::vec4>* buffer) {
+    const std::lock_guard lock(mutex_);
+    free_.push_back(buffer);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<std::vector<glm::vec4>>> buffers_;
+  std::vector<std::vector<glm::vec4>*> free_;
+};
+
+class ZSweepRenderer final : public Renderer {
+ public:
+  ZSweepRenderer(const SceneData& data, const RenderOptions& options, RunStats& setupStats)
+      : data_(data), options_(options) {
+    if (!data_.mesh) throw UsageError("method 'zsweep' renders tetrahedral meshes");
+    if (!data_.topology) {
+      const Stopwatch watch;
+      data_.topology = std::make_shared<const MeshTopology>(buildTopology(*data_.mesh));
+      setupStats.add("topology", watch.seconds());
+    }
+    if (data_.scalars == nullptr) data_.scalars = &data_.mesh->field("");
+    if (data_.scalars->values.size() != data_.mesh->vertexCount()) {
+      throw DataError("field '" + data_.scalars->name + "' has " +
+                      std::to_string(data_.scalars->values.size()) + " values for " +
+                      std::to_string(data_.mesh->vertexCount()) + " vertices");
+    }
+    const Stopwatch watch;
+    index_ = makeSpatialIndex(*data_.mesh, *data_.topology, options_);
+    setupStats.add("index_build", watch.seconds());
+    const IndexStats is = index_->stats();
+    setupStats.count("index_bytes", static_cast<int64_t>(is.bytes));
+    setupStats.count("index_depth", is.depth);
+    setupStats.count("index_nodes", static_cast<int64_t>(is.nodes));
+    setupStats.count("index_leaves", static_cast<int64_t>(is.leaves));
+    setupStats.values["index_faces_per_leaf"] = is.facesPerLeaf;
+    integrator_ = makeIntegrator(data_.transferFunction, options_.integrator);
+  }
+
+  Image renderFrame(const View& view, RunStats& stats) const override {
+    const Stopwatch frameWatch;
+    const Stopwatch setupWatch;
+    const SpareSetup spare(*this);
+    detail::FrameSetup& setup = *spare.setup;
+    detail::runFaceSetup(
+        detail::FaceSetupInput{*data_.mesh, *data_.topology, data_.scalars->values, view}, setup);
+    stats.add("face_setup", setupWatch.seconds());
+
+    const std::vector<TileRect> tiles = makeTiles(view.widthPx(), view.heightPx(), options_);
+    TileBuffers buffers;
+    std::vector<std::vector<glm::vec4>*> tileOutput(tiles.size(), nullptr);
+    std::vector<std::vector<SweepItem>> orders(tiles.size());
+    PerThread<SweepCounters> counters;
+    // Every pixel is written by its tile; huge pages spare a frame-sized run of page faults.
+    Image image;
+    image.width = view.widthPx();
+    image.height = view.heightPx();
+    resizeLarge(image.pixels, static_cast<std::size_t>(image.width) * image.height);
+
+    const detail::TileContext context{setup,      *data_.topology, view,
+                                      *index_,    *integrator_,    options_.earlyCompositing};
+    std::vector<StageSpec> stages;
+    stages.push_back({"query", 0, false, [&](std::size_t t) {
+                        detail::queryTile(context, tiles[t], scratch_.local(), counters.local(),
+                                          orders[t]);
+                      }});
+    stages.push_back({"sweep", 0, false, [&](std::size_t t) {
+                        tileOutput[t] = buffers.acquire(tiles[t].pixels());
+                        detail::sweepTile(context, tiles[t], orders[t], scratch_.local(),
+                                          counters.local(), *tileOutput[t]);
+                        std::vector<SweepItem>().swap(orders[t]);
+                      }});
+    stages.push_back({"write", 0, false, [&](std::size_t t) {
+                        detail::writeTile(tiles[t], *tileOutput[t], image);
+                        buffers.release(tileOutput[t]);
+                      }});
+    // A few tiles per worker in flight keep every worker busy and bound the per-tile buffers.
+    GraphOptions graphOptions;
+    graphOptions.maxInFlight = static_cast<std::size_t>(4 * maxConcurrency());
+    graphOptions.recordItemSeconds = true;  // per-tile costs, for the bench's scheduling study
+    runLinearGraph(tiles.size(), stages, graphOptions, &stats);
+
+    SweepCounters total;
+    counters.forEach([&](const SweepCounters& c) {
+      total.facesProjected += c.facesProjected;
+      total.intersections += c.intersections;
+      total.segments += c.segments;
+      total.peakEntries = std::max(total.peakEntries, c.peakEntries);
+      total.compositeSeconds += c.compositeSeconds;
+    });
+    std::vector<uint8_t> projections(setup.totalFaces(), 0);
+    counters.forEach([&](const SweepCounters& c) {
+      for (std::size_t f = 0; f < c.projections.size(); ++f) {
+        projections[f] = static_cast<uint8_t>(std::min(projections[f] + c.projections[f], 255));
+      }
+    });
+    int64_t distinct = 0, several = 0;
+    for (const uint8_t n : projections) {
+      distinct += n > 0 ? 1 : 0;
+      several += n > 1 ? 1 : 0;
+    }
+    std::size_t poolBytes = 0;
+    scratch_.forEach([&](const SweepScratch& s) {
+      poolBytes += s.pool.capacity() * sizeof(detail::OverflowEntry) +
+                   s.pixels.capacity() * sizeof(detail::PixelList);
+    });
+    stats.add("composite", total.compositeSeconds);
+    stats.count("tiles", static_cast<int64_t>(tiles.size()));
+    stats.count("faces_projected", total.facesProjected);
+    stats.count("faces_projected_distinct", distinct);
+    stats.count("faces_projected_in_several_tiles", several);
+    stats.count("face_projections_repeated", total.facesProjected - distinct);
+    stats.count("pseudo_faces", static_cast<int64_t>(setup.totalFaces() - setup.faceCount));
+    stats.count("intersections", total.intersections);
+    stats.count("segments", total.segments);
+    stats.count("peak_pixel_entries", total.peakEntries);
+    stats.values["pixel_pool_bytes"] = static_cast<double>(poolBytes);
+    stats.values["frame_setup_bytes"] = static_cast<double>(frameSetupBytes(setup));
+    const double frameSeconds = frameWatch.seconds();
+    stats.add("frame", frameSeconds);
+    if (frameSeconds > 0) {
+      stats.values["tets_per_second"] = static_cast<double>(data_.mesh->tetCount()) / frameSeconds;
+    }
+    return image;
+  }
+
+ private:
+  // Face setup storage of a frame, taken from the renderer's spares and returned after the frame,
+  // so that consecutive frames reuse it instead of faulting in fresh pages each time.
+  struct SpareSetup {
+    explicit SpareSetup(const ZSweepRenderer& r) : renderer(r) {
+      const std::lock_guard lock(renderer.spareMutex_);
+      if (renderer.spareSetups_.empty()) {
+        setup = std::make_unique<detail::FrameSetup>();
+      } else {
+        setup = std::move(renderer.spareSetups_.back());
+        renderer.spareSetups_.pop_back();
+      }
+    }
+    ~SpareSetup() {
+      const std::lock_guard lock(renderer.spareMutex_);
+      renderer.spareSetups_.push_back(std::move(setup));
+    }
+    SpareSetup(const SpareSetup&) = delete;
+    SpareSetup& operator=(const SpareSetup&) = delete;
+    const ZSweepRenderer& renderer;
+    std::unique_ptr<detail::FrameSetup> setup;
+  };
+
+  static std::size_t frameSetupBytes(const detail::FrameSetup& s) {
+    return s.screenX.size() * sizeof(double) * 3 + s.vertexKey.size() * sizeof(uint64_t) +
+           s.rects.size() * (sizeof(ScreenRect) + sizeof(detail::FaceRaster) + sizeof(uint64_t)) +
+           s.polygons.size() * sizeof(detail::ScreenPolygon) + s.pseudoCell.size() * sizeof(int32_t);
+  }
+
+  SceneData data_;
+  RenderOptions options_;
+  std::unique_ptr<SpatialIndex> index_;
+  std::unique_ptr<Integrator> integrator_;
+  // Pixel-list pools and per-tile buffers, per worker thread, reused across tiles and frames.
+  mutable PerThread<SweepScratch> scratch_;
+  mutable std::mutex spareMutex_;
+  mutable std::vector<std::unique_ptr<detail::FrameSetup>> spareSetups_;
+};
+
+}  // namespace
+
+std::unique_ptr<Renderer> makeZSweepRenderer(const SceneData& data, const RenderOptions& options,
+                                             RunStats& setupStats) {
+  return std::make_unique<ZSweepRenderer>(data, options, setupStats);
 }
 
 }  // namespace vf

@@ -1,0 +1,168 @@
+// Frame time of the tile-parallel ZSWEEP (issue 4's targets), exact integrator, framed camera:
+//  - SPX (../shared/data/real/spx/spx.off, else the built-in SPX-style mesh) at 512^2 and 1024^2,
+//  - SPX subdivided twice (x64 cells) at 512^2 and 1024^2, SPX subdivided three times at 1024^2,
+// on 1 and 2 threads, tiled 16x16 (the paper's default) and untiled (1x1).
+// Mesh loading, subdivision, topology and the index build happen once, outside the timed loop.
+// Run: build/<dir>/bench/zsweep_bench [--benchmark_filter=spx1024] [--benchmark_repetitions=5]
+#include <algorithm>
+#include <array>
+#include <vector>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+
+#include <benchmark/benchmark.h>
+#include <glm/geometric.hpp>
+
+#include "datasets/generators.h"
+#include "datasets/mesh_io.h"
+#include "engine/flow_graph.h"
+#include "engine/integrator.h"
+#include "engine/renderer.h"
+
+namespace vf {
+namespace {
+
+SceneData meshScene(TetMesh mesh) {
+  SceneData data;
+  auto shared = std::make_shared<const TetMesh>(std::move(mesh));
+  data.topology = std::make_shared<const MeshTopology>(buildTopology(*shared));
+  data.scalars = &shared->fields.at(0);
+  data.bounds.lo = data.bounds.hi = glm::dvec3(shared->positions.at(0));
+  for (const glm::vec3& p : shared->positions) {
+    data.bounds.lo = glm::min(data.bounds.lo, glm::dvec3(p));
+    data.bounds.hi = glm::max(data.bounds.hi, glm::dvec3(p));
+  }
+  float lo = data.scalars->values.at(0), hi = lo;
+  for (float s : data.scalars->values) {
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+  }
+  data.mesh = std::move(shared);
+  // The scene loader's default: unit distance a tenth of the diagonal.
+  data.transferFunction = TransferFunction::makeDefault(
+      lo, hi, 0.1 * glm::length(data.bounds.hi - data.bounds.lo));
+  return data;
+}
+
+TetMesh baseMesh() {
+  const std::filesystem::path real =
+      std::filesystem::path(VF_SOURCE_DIR) / ".." / "shared" / "data" / "real" / "spx" / "spx.off";
+  if (std::filesystem::exists(real)) return readOffMesh(real);
+  std::fprintf(stderr, "note: %s absent, using the built-in SPX-style mesh\n", real.c_str());
+  return makeSpxStyleMesh();
+}
+
+// Datasets built on first use and kept for the whole run.
+class Datasets {
+ public:
+  const SceneData& get(int levels) {
+    auto it = data_.find(levels);
+    if (it == data_.end()) it = data_.emplace(levels, meshScene(subdivideMesh(baseMesh(), levels))).first;
+    return it->second;
+  }
+
+ private:
+  std::map<int, SceneData> data_;
+};
+
+void frameBenchmark(benchmark::State& state, Datasets& datasets, int levels, int sizePx,
+                    int threads, int tiles, IndexKind index) {
+  const SceneData& data = datasets.get(levels);
+  const ThreadLimit limit(threads);
+  RenderOptions options;
+  options.tilesX = options.tilesY = tiles;
+  options.index = index;
+  RunStats setup;
+  const auto renderer = makeRenderer(data, options, setup);
+  const View view(frameBounds(data.bounds), sizePx, sizePx);
+  RunStats total;
+  int frames = 0;
+  for (auto _ : state) {
+    RunStats stats;
+    Image image = renderer->renderFrame(view, stats);
+    benchmark::DoNotOptimize(image.pixels.data());
+    total.merge(stats);
+    ++frames;
+  }
+  const double n = frames > 0 ? frames : 1;
+  state.counters["tets"] = static_cast<double>(data.mesh->tetCount());
+  state.counters["tets_per_s"] = benchmark::Counter(
+      static_cast<double>(data.mesh->tetCount()) * frames, benchmark::Counter::kIsRate);
+  for (const char* phase : {"face_setup", "query", "sweep", "composite", "write"}) {
+    state.counters[std::string(phase) + "_s"] = total.seconds[phase] / n;
+  }
+  state.counters["intersections"] = static_cast<double>(total.counts["intersections"]) / n;
+  state.counters["segments"] = static_cast<double>(total.counts["segments"]) / n;
+  state.counters["faces_projected"] = static_cast<double>(total.counts["faces_projected"]) / n;
+  state.counters["peak_entries"] = static_cast<double>(total.counts["peak_pixel_entries"]);
+  state.counters["index_build_s"] = setup.seconds["index_build"];
+  state.counters["imbalance"] = total.loadImbalance();
+}
+
+// The exact integrator alone, on segments like SPX's at 1024^2 (scalars over the data range,
+// scalar steps of a few hundredths, lengths a few percent of the unit distance), to tell its share
+// of a frame.
+void integratorBenchmark(benchmark::State& state, Datasets& datasets) {
+  const SceneData& data = datasets.get(0);
+  const auto integrator = makeIntegrator(data.transferFunction, IntegratorOptions{});
+  const double unit = data.transferFunction.unitDistance();
+  std::vector<std::array<double, 3>> segments(4096);
+  uint64_t x = 88172645463325252ull;  // xorshift: a fixed, cheap sequence
+  auto next = [&] {
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    return static_cast<double>(x >> 11) * 0x1.0p-53;
+  };
+  // Neighbouring faces of a cell differ little in scalar: most segments stay between breakpoints.
+  for (auto& seg : segments) {
+    const double s = 0.2 + 0.8 * next();
+    seg = {s, std::clamp(s + 0.04 * (next() - 0.5), 0.2, 1.0), 0.05 * unit * next()};
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto& seg = segments[k++ & 4095];
+    benchmark::DoNotOptimize(integrator->integrate(seg[0], seg[1], seg[2]));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+}  // namespace
+}  // namespace vf
+
+int main(int argc, char** argv) {
+  vf::Datasets datasets;
+  struct Point {
+    const char* name;
+    int levels, size, threads, tiles;
+    vf::IndexKind index;
+  };
+  const Point points[] = {
+      {"spx512/threads:2/tiles:16", 0, 512, 2, 16, vf::IndexKind::Octree},
+      {"spx1024/threads:2/tiles:16", 0, 1024, 2, 16, vf::IndexKind::Octree},
+      {"spx1024/threads:1/tiles:16", 0, 1024, 1, 16, vf::IndexKind::Octree},
+      {"spx1024/threads:1/tiles:1", 0, 1024, 1, 1, vf::IndexKind::Octree},
+      {"spx1024/threads:2/tiles:16/index:none", 0, 1024, 2, 16, vf::IndexKind::None},
+      {"spx2_512/threads:2/tiles:16", 2, 512, 2, 16, vf::IndexKind::Octree},
+      {"spx2_1024/threads:2/tiles:16", 2, 1024, 2, 16, vf::IndexKind::Octree},
+      {"spx2_1024/threads:1/tiles:16", 2, 1024, 1, 16, vf::IndexKind::Octree},
+      {"spx2_1024/threads:1/tiles:1", 2, 1024, 1, 1, vf::IndexKind::Octree},
+      {"spx3_1024/threads:2/tiles:16", 3, 1024, 2, 16, vf::IndexKind::Octree},
+  };
+  for (const Point& p : points) {
+    benchmark::RegisterBenchmark(p.name, [&datasets, p](benchmark::State& state) {
+      vf::frameBenchmark(state, datasets, p.levels, p.size, p.threads, p.tiles, p.index);
+    })->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+  }
+  benchmark::RegisterBenchmark("exact_integrator_per_segment", [&datasets](benchmark::State& state) {
+    vf::integratorBenchmark(state, datasets);
+  });
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

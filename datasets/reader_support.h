@@ -1,0 +1,359 @@
+#pragma once
+// Private to datasets/: whole files in memory and a cursor over them for the text readers (.off,
+// legacy .vtk). The cursor tracks the line number so that errors can say "file:line: ..."; once a
+// reader has jumped over binary bytes, lines stop being meaningful and errors name the byte offset
+// instead.
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <bit>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <type_traits>
+#include <vector>
+
+#include "datasets/volume_decode.h"
+#include "engine/error.h"
+
+namespace vf::detail {
+
+// A file's bytes in memory. Large files are mapped (MAP_POPULATE) rather than copied: reading
+// 150 MB into fresh pages costs more than parsing them. A mapped file that another process
+// truncates during the load would fault (SIGBUS); inputs are not rewritten while being read, and
+// small files, such as the fuzzers' inputs, are always copied.
+class FileBuffer {
+ public:
+  explicit FileBuffer(const std::filesystem::path& path) {
+    const std::string name = path.string();
+    std::error_code error;
+    if (std::filesystem::is_directory(path, error)) {
+      throw DataError(name + ": cannot open (is a directory)");
+    }
+    const int fd = ::open(name.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw DataError(name + ": cannot open (" + std::strerror(errno) + ")");
+    struct Closer {
+      int fd;
+      ~Closer() { ::close(fd); }
+    } closer{fd};
+    const auto size = std::filesystem::file_size(path, error);
+    if (error) throw DataError(name + ": cannot open (" + error.message() + ")");
+    size_ = static_cast<std::size_t>(size);
+    if (size_ >= kMapBytes) {
+      void* mapped = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+      if (mapped != MAP_FAILED) {
+        mapped_ = static_cast<const char*>(mapped);
+        return;
+      }
+    }
+    copy_.reset(new char[size_ + 1]);
+    std::size_t done = 0;
+    while (done < size_) {
+      const ssize_t n = ::read(fd, copy_.get() + done, size_ - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) throw DataError(name + ": cannot read (" + std::strerror(errno) + ")");
+      if (n == 0) break;  // the file shrank while being read
+      done += static_cast<std::size_t>(n);
+    }
+    size_ = done;
+  }
+  ~FileBuffer() {
+    if (mapped_ != nullptr) ::munmap(const_cast<char*>(mapped_), size_);
+  }
+  FileBuffer(const FileBuffer&) = delete;
+  FileBuffer& operator=(const FileBuffer&) = delete;
+
+  const char* data() const { return mapped_ != nullptr ? mapped_ : copy_.get(); }
+  const unsigned char* bytes() const { return reinterpret_cast<const unsigned char*>(data()); }
+  std::size_t size() const { return size_; }
+  std::string_view text() const { return {data(), size_}; }
+
+ private:
+  static constexpr std::size_t kMapBytes = std::size_t{8} << 20;
+
+  std::unique_ptr<char[]> copy_;
+  const char* mapped_ = nullptr;
+  std::size_t size_ = 0;
+};
+
+class TextCursor {
+ public:
+  TextCursor(std::string_view text, std::string file) : text_(text), file_(std::move(file)) {}
+
+  const std::string& file() const { return file_; }
+  std::string_view text() const { return text_; }
+  std::size_t offset() const { return pos_; }
+  std::size_t remaining() const { return text_.size() - pos_; }
+  long long line() const { return line_; }
+
+  // '#' starts a comment running to the end of the line (for .off, not for .vtk data).
+  void setHashComments(bool enabled) { hashComments_ = enabled; }
+
+  // Moves to `offset` (after binary data the reader skipped itself); from then on errors name
+  // byte offsets because the skipped bytes may hold any number of '\n'.
+  void jumpTo(std::size_t offset) {
+    pos_ = offset < text_.size() ? offset : text_.size();
+    linesValid_ = false;
+  }
+
+  // "file:line: message" while lines are known, else "file: byte offset N: message".
+  [[noreturn]] void fail(const std::string& message) const { failAt(pos_, message); }
+  [[noreturn]] void failAt(std::size_t offset, const std::string& message) const {
+    if (linesValid_) throwAtLine(file_, lineOfOffset(text_, offset), message);
+    throwAtOffset(file_, static_cast<long long>(offset), message);
+  }
+
+  void skipWhitespace() {
+    while (pos_ < text_.size()) {
+      const char c = text_[pos_];
+      if (c == '\n') {
+        ++line_;
+      } else if (c == '#' && hashComments_) {
+        while (pos_ < text_.size() && text_[pos_] != '\n') ++pos_;
+        continue;
+      } else if (!isBlank(c)) {
+        return;
+      }
+      ++pos_;
+    }
+  }
+
+  // Skips spaces and tabs but not line ends; true when the line ends here (or the text does).
+  bool atLineEnd() {
+    while (pos_ < text_.size() && isBlank(text_[pos_])) ++pos_;
+    if (hashComments_ && pos_ < text_.size() && text_[pos_] == '#') {
+      while (pos_ < text_.size() && text_[pos_] != '\n') ++pos_;
+    }
+    return pos_ == text_.size() || text_[pos_] == '\n';
+  }
+
+  // Consumes the rest of the current line including its '\n'; fails if it holds anything but
+  // blanks (binary data in legacy .vtk starts right after the keyword line's '\n').
+  void endLine(const char* what) {
+    if (!atLineEnd()) fail("unexpected '" + std::string(peekToken()) + "' after " + what);
+    if (pos_ < text_.size()) {
+      ++pos_;
+      ++line_;
+    }
+  }
+
+  // The rest of the current line without its line end, consuming the '\n'.
+  std::string_view restOfLine() {
+    const std::size_t start = pos_;
+    while (pos_ < text_.size() && text_[pos_] != '\n') ++pos_;
+    std::string_view result = text_.substr(start, pos_ - start);
+    if (!result.empty() && result.back() == '\r') result.remove_suffix(1);
+    if (pos_ < text_.size()) {
+      ++pos_;
+      ++line_;
+    }
+    return result;
+  }
+
+  bool atEnd() {
+    skipWhitespace();
+    return pos_ == text_.size();
+  }
+
+  // The next whitespace-separated token (empty at the end of the text).
+  std::string_view token() {
+    skipWhitespace();
+    const std::size_t start = pos_;
+    while (pos_ < text_.size() && !isSpace(text_[pos_])) ++pos_;
+    return text_.substr(start, pos_ - start);
+  }
+
+  std::string_view peekToken() {
+    const std::size_t savedPos = pos_;
+    const long long savedLine = line_;
+    const std::string_view result = token();
+    pos_ = savedPos;
+    line_ = savedLine;
+    return result;
+  }
+
+  // True (and consumed) if the next token equals `word`, ignoring ASCII case. Looks only at the
+  // bytes of `word` and the one after it, so it is safe right before binary data.
+  bool acceptWord(std::string_view word) {
+    const std::size_t savedPos = pos_;
+    const long long savedLine = line_;
+    skipWhitespace();
+    if (remaining() >= word.size() && equalsIgnoringCase(text_.substr(pos_, word.size()), word) &&
+        (remaining() == word.size() || isSpace(text_[pos_ + word.size()]))) {
+      pos_ += word.size();
+      return true;
+    }
+    pos_ = savedPos;
+    line_ = savedLine;
+    return false;
+  }
+
+  // A finite or non-finite float; `what` names the value in the error message.
+  float floatValue(const char* what) {
+    const std::string_view t = token();
+    float value = 0.0f;
+    if (!parseFloat(t, value)) failToken(t, what);
+    return value;
+  }
+
+  double doubleValue(const char* what) {
+    const std::string_view t = token();
+    double value = 0.0;
+    if (!parseNumber(t, value)) failToken(t, what);
+    return value;
+  }
+
+  long long integer(const char* what) {
+    const std::string_view t = token();
+    long long value = 0;
+    if (!parseNumber(t, value)) failToken(t, what);
+    return value;
+  }
+
+  [[noreturn]] void failToken(std::string_view t, const char* what) const {
+    if (t.empty()) fail(std::string("unexpected end of file, expected ") + what);
+    const std::size_t shown = t.size() < 40 ? t.size() : 40;
+    failAt(pos_ - t.size(),
+           std::string("expected ") + what + ", got '" + std::string(t.substr(0, shown)) + "'");
+  }
+
+  static bool isBlank(char c) {
+    return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v';
+  }
+  static bool isSpace(char c) { return c == '\n' || isBlank(c); }
+
+  static bool equalsIgnoringCase(std::string_view a, std::string_view b) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      if (lower(a[i]) != lower(b[i])) return false;
+    }
+    return true;
+  }
+
+  // from_chars for the whole token, accepting a leading '+' as printf may write one.
+  template <typename T>
+  static bool parseNumber(std::string_view t, T& value) {
+    const char* first = t.data();
+    const char* last = t.data() + t.size();
+    if (first != last && *first == '+') ++first;
+    if (first == last) return false;
+    const auto [ptr, ec] = std::from_chars(first, last, value);
+    return ec == std::errc() && ptr == last;
+  }
+
+  // Correctly rounded float; values beyond float range become +-inf and subnormals are kept (from
+  // the double value) instead of being refused as out of range.
+  static bool parseFloat(std::string_view t, float& value) {
+    if (parseNumber(t, value)) return true;
+    double wide = 0.0;
+    if (!parseNumber(t, wide)) return false;
+    constexpr double kMax = std::numeric_limits<float>::max();
+    if (std::isfinite(wide) && std::fabs(wide) > kMax) {
+      value = wide > 0 ? std::numeric_limits<float>::infinity()
+                       : -std::numeric_limits<float>::infinity();
+    } else {
+      value = static_cast<float>(wide);
+    }
+    return true;
+  }
+
+ private:
+  static char lower(char c) { return c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c; }
+
+  std::string_view text_;
+  std::string file_;
+  std::size_t pos_ = 0;
+  long long line_ = 1;
+  bool linesValid_ = true;
+  bool hashComments_ = false;
+};
+
+// True for the integer sample types (ids, offsets and cell types must be stored as one).
+inline bool isIntegerSample(SampleType type) {
+  return type != SampleType::F32 && type != SampleType::F64;
+}
+
+namespace integer_decode {
+
+template <typename In, typename Out>
+Out saturate(In value) {
+  if constexpr (std::is_signed_v<In>) {
+    const long long wide = value;
+    if (wide < static_cast<long long>(std::numeric_limits<Out>::min())) {
+      return std::numeric_limits<Out>::min();
+    }
+    if (wide > static_cast<long long>(std::numeric_limits<Out>::max())) {
+      return std::numeric_limits<Out>::max();
+    }
+    return static_cast<Out>(wide);
+  } else {
+    const unsigned long long wide = value;
+    if (wide > static_cast<unsigned long long>(std::numeric_limits<Out>::max())) {
+      return std::numeric_limits<Out>::max();
+    }
+    return static_cast<Out>(wide);
+  }
+}
+
+template <typename In, typename Out>
+void decode(const unsigned char* bytes, std::size_t count, bool swap, Out* out) {
+  if constexpr (std::is_same_v<In, Out>) {
+    if (!swap) {
+      std::memcpy(out, bytes, count * sizeof(In));
+      return;
+    }
+  }
+  for (std::size_t i = 0; i < count; ++i) {
+    unsigned char buffer[sizeof(In)];
+    std::memcpy(buffer, bytes + i * sizeof(In), sizeof(In));
+    if (swap) std::reverse(buffer, buffer + sizeof(In));
+    In value;
+    std::memcpy(&value, buffer, sizeof(In));
+    out[i] = saturate<In, Out>(value);
+  }
+}
+
+}  // namespace integer_decode
+
+// Converts `count` integers of an integer `type` (no alignment needed, given byte order) to Out;
+// values beyond Out's range saturate, so they still fail the caller's range checks.
+template <typename Out>
+void decodeIntegers(const unsigned char* bytes, std::size_t count, SampleType type, bool bigEndian,
+                    Out* out) {
+  using namespace integer_decode;
+  const bool swap = bigEndian != (std::endian::native == std::endian::big);
+  switch (type) {
+    case SampleType::I8:
+      return decode<int8_t>(bytes, count, swap, out);
+    case SampleType::U8:
+      return decode<uint8_t>(bytes, count, swap, out);
+    case SampleType::I16:
+      return decode<int16_t>(bytes, count, swap, out);
+    case SampleType::U16:
+      return decode<uint16_t>(bytes, count, swap, out);
+    case SampleType::I32:
+      return decode<int32_t>(bytes, count, swap, out);
+    case SampleType::U32:
+      return decode<uint32_t>(bytes, count, swap, out);
+    case SampleType::I64:
+      return decode<int64_t>(bytes, count, swap, out);
+    case SampleType::U64:
+      return decode<uint64_t>(bytes, count, swap, out);
+    case SampleType::F32:
+    case SampleType::F64:
+      return;
+  }
+}
+
+}  // namespace vf::detail

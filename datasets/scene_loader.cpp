@@ -1,0 +1,133 @@
+#include "datasets/scene_loader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <numbers>
+#include <string>
+
+#include <glm/geometric.hpp>
+
+#include "datasets/generators.h"
+#include "datasets/mesh_io.h"
+#include "datasets/volume_io.h"
+#include "engine/error.h"
+
+namespace vf {
+namespace {
+
+// The default transfer function's unit distance as a fraction of the bounding-box diagonal: a
+// ray crossing the whole data set sees an optical depth of about 25 at the densest value and
+// about 1 at the faintest, so high values read as nearly solid while the low and middle values
+// stay translucent (chosen by eye on the built-in scene; a tenth of the diagonal looked washed
+// out).
+constexpr double kDefaultUnitDistanceFraction = 0.04;
+
+double defaultUnitDistance(const Bounds3& bounds) {
+  const double diagonal = glm::length(bounds.hi - bounds.lo);
+  return diagonal > 0.0 && std::isfinite(diagonal) ? kDefaultUnitDistanceFraction * diagonal : 1.0;
+}
+
+Bounds3 meshBounds(const TetMesh& mesh) {
+  Bounds3 b;
+  if (mesh.positions.empty()) return b;
+  b.lo = b.hi = glm::dvec3(mesh.positions.front());
+  for (const auto& p : mesh.positions) {
+    b.lo = glm::min(b.lo, glm::dvec3(p));
+    b.hi = glm::max(b.hi, glm::dvec3(p));
+  }
+  return b;
+}
+
+std::pair<double, double> valueRange(const std::vector<float>& values) {
+  if (values.empty()) return {0.0, 1.0};
+  const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+  return {*lo, *hi};
+}
+
+SceneData meshSceneData(TetMesh mesh, const Scene& scene) {
+  SceneData data;
+  if (mesh.tets.empty()) throw DataError(scene.sourceName + ": the mesh has no tetrahedra");
+  auto shared = std::make_shared<const TetMesh>(std::move(mesh));
+  try {
+    data.scalars = &shared->field(scene.field);
+  } catch (const DataError& e) {
+    // TetMesh::field names the key; the scene names the file it came from.
+    throw DataError(scene.sourceName + ": " + e.what());
+  }
+  data.topology = std::make_shared<const MeshTopology>(buildTopology(*shared));
+  data.bounds = meshBounds(*shared);
+  data.mesh = std::move(shared);
+  if (scene.transferFunction) {
+    data.transferFunction = *scene.transferFunction;
+  } else {
+    const auto [lo, hi] = valueRange(data.scalars->values);
+    data.transferFunction = TransferFunction::makeDefault(lo, hi, defaultUnitDistance(data.bounds));
+  }
+  return data;
+}
+
+}  // namespace
+
+SceneData loadSceneData(const Scene& scene) {
+  if (!scene.meshPath.empty()) {
+    MeshReadOptions options;
+    if (!scene.field.empty()) options.plot3dField = scene.field;
+    return meshSceneData(readMesh(scene.meshPath, options), scene);
+  }
+  if (scene.volumePath.empty()) {
+    throw DataError(scene.sourceName + ": the scene names neither a mesh nor a volume");
+  }
+  auto volume = std::make_shared<const Volume>(readVolume(scene.volumePath));
+  if (!scene.field.empty() && scene.field != volume->fieldName) {
+    throwAtKey(scene.sourceName, "field",
+               "no field named '" + scene.field + "' (have: " + volume->fieldName + ")");
+  }
+  SceneData data;
+  data.bounds.lo = volume->origin;
+  data.bounds.hi = volume->origin + glm::dvec3(glm::max(volume->dims - 1, 0)) * volume->spacing;
+  if (scene.transferFunction) {
+    data.transferFunction = *scene.transferFunction;
+  } else {
+    const auto [lo, hi] = valueRange(volume->voxels);
+    data.transferFunction = TransferFunction::makeDefault(lo, hi, defaultUnitDistance(data.bounds));
+  }
+  data.volume = std::move(volume);
+  return data;
+}
+
+Scene builtInScene() {
+  const TetMesh mesh = makeSpxStyleMesh();
+  const Bounds3 bounds = meshBounds(mesh);
+  const auto [lo, hi] = valueRange(mesh.fields.front().values);
+  Scene scene;
+  scene.sourceName = "<built-in>";
+  scene.widthPx = 512;
+  scene.heightPx = 512;
+  scene.transferFunction = TransferFunction::makeDefault(lo, hi, defaultUnitDistance(bounds));
+  // From outside the curved wall, about 30 degrees up, at 60 degrees around the axis: the slot
+  // (which opens outwards and upwards at about 50 degrees) and the vertical hole behind it both
+  // show, with z up.
+  Camera camera = frameBounds(bounds, 30.0);
+  const double azimuth = 60.0 * std::numbers::pi / 180.0;
+  const glm::dvec3 direction =
+      glm::normalize(glm::dvec3(std::cos(azimuth), std::sin(azimuth), 0.6));
+  const double distance = glm::length(camera.position - camera.focalPoint);
+  // The bounding sphere is loose for this shape: come in a little so that it fills the frame.
+  camera.position = camera.focalPoint + 0.85 * distance * direction;
+  camera.viewUp = {0.0, 0.0, 1.0};
+  scene.camera = camera;
+  return scene;
+}
+
+SceneData loadBuiltInData(const Scene& scene) {
+  return meshSceneData(makeSpxStyleMesh(), scene);
+}
+
+Camera sceneCamera(const Scene& scene, const SceneData& data) {
+  if (scene.camera) return *scene.camera;
+  return frameBounds(data.bounds, 30.0);
+}
+
+}  // namespace vf

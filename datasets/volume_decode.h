@@ -1,0 +1,61 @@
+#pragma once
+// Private to datasets/: the pieces the volume readers share (sample decoding, checked sizes,
+// bounded file reads, inflate, ASCII samples, numbered file names).
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/volume.h"
+
+namespace vf::detail {
+
+// Sample types as stored in files; every one is converted to float on read.
+enum class SampleType { I8, U8, I16, U16, I32, U32, I64, U64, F32, F64 };
+
+std::size_t sampleBytes(SampleType type);
+const char* sampleTypeName(SampleType type);
+// The engine type that holds the file's values best (wider integers and doubles become f32).
+ScalarType closestScalarType(SampleType type);
+
+// Converts `count` samples stored from `bytes` (no alignment needed) in the given byte order.
+void decodeSamples(const unsigned char* bytes, std::size_t count, SampleType type, bool bigEndian,
+                   float* out);
+
+// dims[0]*dims[1]*dims[2] for dims in [1, INT_MAX], refusing zero, negative and products whose
+// byte count (times `bytesPerSample`) overflows; errors name `file` and `line` (0: whole file).
+std::size_t checkedVoxelCount(const std::array<long long, 3>& dims, std::size_t bytesPerSample,
+                              const std::string& file, long long line);
+
+// Size of a regular file; DataError naming `file` when it cannot be opened.
+std::uintmax_t fileSizeOrThrow(const std::filesystem::path& path);
+// Reads [offset, offset + size) of a file whose size the caller has checked.
+std::vector<unsigned char> readFileRange(const std::filesystem::path& path, std::uintmax_t offset,
+                                         std::size_t size);
+// The whole file (for headers and small files).
+std::vector<unsigned char> readWholeFile(const std::filesystem::path& path);
+
+enum class DeflateWrapper { Gzip, Zlib };
+// Inflates one stream into exactly `expectedBytes`; the output grows only as data really
+// decompresses, so a header that lies about sizes cannot make it allocate. Errors name `file` and
+// the byte offset (baseOffset + position in `data`) where the stream went wrong or ended.
+std::vector<unsigned char> inflateExactly(const unsigned char* data, std::size_t size,
+                                          std::size_t expectedBytes, DeflateWrapper wrapper,
+                                          const std::string& file, long long baseOffset);
+
+// Parses `count` whitespace-separated numbers from text; `firstLine` is the line number of
+// text[0] in `file`, so errors say where a value is bad or missing. Returns the bytes consumed.
+std::size_t parseAsciiSamples(std::string_view text, std::size_t count, float* out,
+                              const std::string& file, long long firstLine);
+
+// Expands a printf-like pattern holding one %d (optionally %0Nd or %Nd, and %% for '%') for
+// `index`; returns false when the pattern is not of that form.
+bool formatNumberedName(std::string_view pattern, long long index, std::string& out);
+
+// Line number (1-based) of byte `offset` in text.
+long long lineOfOffset(std::string_view text, std::size_t offset);
+
+}  // namespace vf::detail

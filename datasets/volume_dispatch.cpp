@@ -1,0 +1,84 @@
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <fstream>
+#include <string>
+#include <string_view>
+
+#include "datasets/volume_io.h"
+#include "engine/error.h"
+
+namespace vf {
+namespace {
+
+std::string lowerExtension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+std::string upper(std::string_view s) {
+  std::string out(s);
+  std::transform(out.begin(), out.end(), out.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  return out;
+}
+
+// A legacy VTK header is a version line, a title of at most 256 characters, ASCII|BINARY and the
+// DATASET line (blank lines may come between), so the first kilobyte tells the dataset type.
+bool vtkHeaderSaysStructuredPoints(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::array<char, 1024> buffer{};
+  in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+  const std::string_view head(buffer.data(), static_cast<std::size_t>(in.gcount()));
+  std::size_t pos = 0;
+  int line = 0;
+  while (pos < head.size()) {
+    std::size_t newline = head.find('\n', pos);
+    if (newline == std::string_view::npos) {
+      if (!in.eof()) break;  // a line cut off by the buffer proves nothing
+      newline = head.size();
+    }
+    std::string_view text = head.substr(pos, newline - pos);
+    pos = newline + 1;
+    ++line;
+    if (line <= 2) continue;  // the version line and the title, which may say anything
+    while (!text.empty() && std::isspace(static_cast<unsigned char>(text.front()))) {
+      text.remove_prefix(1);
+    }
+    const std::string word = upper(text.substr(0, text.find_first_of(" \t\r")));
+    if (word != "DATASET") continue;
+    std::string_view rest = text.substr(word.size());
+    while (!rest.empty() && std::isspace(static_cast<unsigned char>(rest.front()))) {
+      rest.remove_prefix(1);
+    }
+    return upper(rest.substr(0, rest.find_first_of(" \t\r"))) == "STRUCTURED_POINTS";
+  }
+  return false;
+}
+
+}  // namespace
+
+Volume readVolume(const std::filesystem::path& path) {
+  const std::string ext = lowerExtension(path);
+  if (ext == ".nrrd" || ext == ".nhdr") return readNrrdVolume(path);
+  if (ext == ".json") return readRawVolume(path);
+  if (ext == ".mhd" || ext == ".mha") return readMetaImageVolume(path);
+  if (ext == ".slc") return readSlcVolume(path);
+  if (ext == ".vti") return readVtiVolume(path);
+  if (ext == ".vtk") return readVtkStructuredPoints(path);
+  throw DataError(path.string() +
+                  ": unknown volume format (expected .nrrd, .nhdr, .json raw sidecar, .mhd, "
+                  ".mha, .slc, .vti or a STRUCTURED_POINTS .vtk)");
+}
+
+bool isVolumeFile(const std::filesystem::path& path) {
+  const std::string ext = lowerExtension(path);
+  if (ext == ".vtk") return vtkHeaderSaysStructuredPoints(path);
+  return ext == ".nrrd" || ext == ".nhdr" || ext == ".json" || ext == ".mhd" || ext == ".mha" ||
+         ext == ".slc" || ext == ".vti";
+}
+
+}  // namespace vf

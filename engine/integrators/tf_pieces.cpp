@@ -1,0 +1,20 @@
+#include "engine/integrators/tf_pieces.h"
+
+#include <algorithm>
+
+namespace vf::detail {
+
+TfPieces::TfPieces(const TransferFunction& tf) : scalars_(tf.breakpoints()) {
+  samples_.reserve(scalars_.size());
+  for (double s : scalars_) {
+    samples_.push_back({tf.color(s), tf.extinction(s)});
+    maxTau_ = std::max(maxTau_, samples_.back().tau);
+  }
+  if (scalars_.empty()) {
+    // A default-constructed transfer function has no nodes: everything is transparent.
+    scalars_.push_back(0.0);
+    samples_.push_back({});
+  }
+}
+
+}  // namespace vf::detail

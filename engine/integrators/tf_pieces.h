@@ -1,0 +1,98 @@
+#pragma once
+// The transfer function as the integrators see it: color and extinction at every breakpoint,
+// linear between breakpoints, constant outside them, and the splitting of a segment at the
+// breakpoints it crosses (DESIGN.md "Optical model").
+#include <vector>
+
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "engine/transfer_function.h"
+
+namespace vf::detail {
+
+struct TfSample {
+  glm::dvec3 color{0.0};
+  double tau = 0.0;  // extinction per world unit
+};
+
+class TfPieces {
+ public:
+  explicit TfPieces(const TransferFunction& tf);
+
+  int count() const { return static_cast<int>(scalars_.size()); }
+  double scalar(int i) const { return scalars_[i]; }
+  const TfSample& at(int i) const { return samples_[i]; }
+  double maxTau() const { return maxTau_; }
+
+  // Number of breakpoints strictly below s, and at or below s.
+  int countBelow(double s) const {
+    int n = 0;
+    for (double b : scalars_) n += b < s ? 1 : 0;
+    return n;
+  }
+  int countAtOrBelow(double s) const {
+    int n = 0;
+    for (double b : scalars_) n += b <= s ? 1 : 0;
+    return n;
+  }
+  // Color and extinction at s, given upper = countAtOrBelow(s).
+  TfSample sample(double s, int upper) const {
+    if (upper <= 0) return samples_.front();
+    if (upper >= count()) return samples_.back();
+    const TfSample& lo = samples_[upper - 1];
+    const TfSample& hi = samples_[upper];
+    const double t = (s - scalars_[upper - 1]) / (scalars_[upper] - scalars_[upper - 1]);
+    return {lo.color + t * (hi.color - lo.color), lo.tau + t * (hi.tau - lo.tau)};
+  }
+  TfSample sample(double s) const { return sample(s, countAtOrBelow(s)); }
+
+ private:
+  std::vector<double> scalars_;
+  std::vector<TfSample> samples_;
+  double maxTau_ = 0.0;
+};
+
+// Front-to-back `over` of premultiplied RGBA in double: acc is in front, piece behind.
+inline void compositeUnder(glm::dvec4& acc, const glm::dvec4& piece) {
+  const double transmittance = 1.0 - acc.a;
+  acc += transmittance * piece;
+}
+
+// Integrates a segment (scalar linear from sf to sb over lengthWorld) by cutting it at every
+// breakpoint strictly between sf and sb and compositing rule(front, back, pieceLength) front to
+// back. On each piece color and extinction are linear in the distance, as every rule assumes.
+template <class PieceRule>
+glm::dvec4 integrateSplit(const TfPieces& tf, double sf, double sb, double lengthWorld,
+                          const PieceRule& rule) {
+  if (!(lengthWorld > 0.0)) return glm::dvec4(0.0);
+  const int upperFront = tf.countAtOrBelow(sf);
+  const TfSample front = tf.sample(sf, upperFront);
+  int first = 0;  // breakpoints strictly between sf and sb, in the order the ray meets them
+  int last = 0;
+  int step = 1;
+  if (sf < sb) {
+    first = upperFront;
+    last = tf.countBelow(sb);
+  } else if (sb < sf) {
+    first = tf.countBelow(sf) - 1;
+    last = tf.countAtOrBelow(sb) - 1;
+    step = -1;
+  }
+  if (first == last) return rule(front, tf.sample(sb), lengthWorld);
+
+  const double invRange = 1.0 / (sb - sf);
+  glm::dvec4 acc(0.0);
+  TfSample previous = front;
+  double previousX = 0.0;
+  for (int i = first; i != last; i += step) {
+    const double x = (tf.scalar(i) - sf) * invRange;
+    compositeUnder(acc, rule(previous, tf.at(i), (x - previousX) * lengthWorld));
+    previous = tf.at(i);
+    previousX = x;
+  }
+  compositeUnder(acc, rule(previous, tf.sample(sb), (1.0 - previousX) * lengthWorld));
+  return acc;
+}
+
+}  // namespace vf::detail

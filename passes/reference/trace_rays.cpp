@@ -1,0 +1,154 @@
+// The trace pass: per pixel, every ray-face intersection, sorted by depth and grouped into ties;
+// the interval between two consecutive groups is integrated in the cell that has a face in both
+// (DESIGN.md "Accuracy"; passes/reference/README.md explains why this loses and doubles nothing).
+#include <algorithm>
+
+#include <glm/geometric.hpp>
+
+#include "engine/integrators/tf_pieces.h"
+#include "passes/reference/ray_face.h"
+#include "passes/reference/reference_passes.h"
+
+namespace vf::detail {
+namespace {
+
+using Hit = TraceScratch::Hit;
+
+bool bounds(const MeshTopology& topology, int32_t face, int32_t cell) {
+  const auto& cells = topology.faceCells[face];
+  return cells[0] == cell || cells[1] == cell;
+}
+
+// The first cell (in sorted hit order) bounded by a face of group P and a face of group Q, as
+// indices of the two hits; false when the interval between them is empty space.
+bool sharedCell(const MeshTopology& topology, const Hit* p, int pCount, const Hit* q, int qCount,
+                int& pIndex, int& qIndex) {
+  for (int i = 0; i < pCount; ++i) {
+    const auto& cells = topology.faceCells[p[i].face];
+    for (int j = 0; j < qCount; ++j) {
+      for (int32_t cell : cells) {
+        if (cell >= 0 && bounds(topology, q[j].face, cell)) {
+          pIndex = i;
+          qIndex = j;
+          return true;
+        }
+      }
+    }
+  }
+  return false;
+}
+
+struct PixelIntegrator {
+  const Integrator& integrator;
+  double nearDepth;
+  double lengthPerDepth;
+  glm::dvec4 color{0.0};
+  int64_t segments = 0;
+
+  // The interval from depth t0 (scalar s0) to t1 (scalar s1) inside one cell, clipped to the
+  // near depth (the scalar is linear along it, so the clipped end is interpolated).
+  void add(double t0, double s0, double t1, double s1) {
+    if (!(t1 > nearDepth) || !(t1 > t0)) return;
+    if (t0 < nearDepth) {
+      s0 += (s1 - s0) * (nearDepth - t0) / (t1 - t0);
+      t0 = nearDepth;
+    }
+    const double length = (t1 - t0) * lengthPerDepth;
+    if (!(length > 0.0)) return;
+    compositeUnder(color, integrator.integrate(s0, s1, length));
+    ++segments;
+  }
+};
+
+}  // namespace
+
+void traceBin(const TraceContext& context, int binX, int binY, TraceScratch& scratch,
+              Image& image) {
+  const ReferenceMesh& mesh = *context.mesh;
+  const MeshTopology& topology = *mesh.topology;
+  const View& view = *context.view;
+  const FaceBins& bins = *context.bins;
+  const EyeCells& eye = *context.eye;
+  const bool parallel = view.parallel();
+  const std::size_t bin = static_cast<std::size_t>(binY) * bins.binsX + binX;
+  const int32_t* binFaces = bins.faces.data() + bins.offsets[bin];
+  const int64_t binFaceCount = bins.offsets[bin + 1] - bins.offsets[bin];
+  if (binFaceCount == 0 && bins.everywhere.empty() && eye.cells.empty()) return;
+
+  const int x0 = binX * bins.binSizePx;
+  const int y0 = binY * bins.binSizePx;
+  const int x1 = std::min(view.widthPx(), x0 + bins.binSizePx);
+  const int y1 = std::min(view.heightPx(), y0 + bins.binSizePx);
+  std::vector<Hit>& hits = scratch.hits;
+
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      const Ray ray = view.pixelRay(x, y);
+      const RayShear shear = makeRayShear(ray.origin, ray.direction);
+      hits.clear();
+      auto test = [&](int32_t f) {
+        const TriFace& face = topology.faces[f];
+        FaceHit h;
+        if (!intersectFace(shear, mesh.positions[face[0]], mesh.positions[face[1]],
+                           mesh.positions[face[2]], h)) {
+          return;
+        }
+        // A perspective ray starts at the eye; a parallel ray is a whole line, so that a camera
+        // inside the mesh knows the cell it stands in (the near depth clips later).
+        if (!parallel && !(h.t > 0.0)) return;
+        const double s = h.w0 * mesh.scalars[face[0]] + h.w1 * mesh.scalars[face[1]] +
+                         h.w2 * mesh.scalars[face[2]];
+        hits.push_back({h.t, s, f});
+      };
+      for (int64_t k = 0; k < binFaceCount; ++k) test(binFaces[k]);
+      for (int32_t f : bins.everywhere) test(f);
+      scratch.intersections += static_cast<int64_t>(hits.size());
+      if (hits.empty()) continue;
+      std::sort(hits.begin(), hits.end(), [](const Hit& a, const Hit& b) {
+        return a.t < b.t || (a.t == b.t && a.face < b.face);
+      });
+
+      PixelIntegrator pixel{*context.integrator, view.nearDepth(),
+                            glm::length(ray.direction)};
+      const int count = static_cast<int>(hits.size());
+      // Groups are maximal runs whose consecutive depths differ by at most the tie tolerance:
+      // faces through one edge or vertex, which rounding spreads over a few ulp.
+      auto groupEnd = [&](int start) {
+        int end = start + 1;
+        while (end < count && hits[end].t - hits[end - 1].t <= context.tieTolerance) ++end;
+        return end;
+      };
+      int start = 0;
+      int end = groupEnd(0);
+      if (!eye.cells.empty()) {
+        // The interval from the eye to the first group lies in an eye cell that a face of the
+        // first group bounds.
+        bool done = false;
+        for (int j = start; j < end && !done; ++j) {
+          for (std::size_t k = 0; k < eye.cells.size() && !done; ++k) {
+            if (bounds(topology, hits[j].face, eye.cells[k])) {
+              pixel.add(0.0, eye.scalars[k], hits[j].t, hits[j].scalar);
+              done = true;
+            }
+          }
+        }
+      }
+      while (end < count && pixel.color.a < 1.0) {
+        const int nextEnd = groupEnd(end);
+        int p = 0;
+        int q = 0;
+        if (sharedCell(topology, &hits[start], end - start, &hits[end], nextEnd - end, p, q)) {
+          const Hit& a = hits[start + p];
+          const Hit& b = hits[end + q];
+          pixel.add(a.t, a.scalar, b.t, b.scalar);
+        }
+        start = end;
+        end = nextEnd;
+      }
+      scratch.segments += pixel.segments;
+      image.at(x, y) = glm::vec4(pixel.color);
+    }
+  }
+}
+
+}  // namespace vf::detail

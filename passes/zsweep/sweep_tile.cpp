@@ -1,0 +1,473 @@
+// The sequential ZSWEEP on one tile (paper section 3, step (c); the original ZSWEEP's sweep with
+// target-Z early compositing), clipped to the tile.
+//
+// Each pixel keeps a list of its ray's intersections sorted by (depth, face id). The ray's walk
+// through the mesh is topological: inside cell c the next intersection consumed is the first
+// pending one on a face of c (c's exit face), outside the mesh it is the first one on a boundary
+// face (or a near-plane pseudo-face). A segment is integrated only between the entry and the exit
+// of one cell, so non-convex gaps and disconnected parts stay empty, and intersections that round
+// to one depth (rays through shared edges and vertices) cannot lose or double a segment whatever
+// their order. Coverage is exact (see insideEdge), so the set of faces a ray hits is that of a
+// ray in general position.
+//
+// Determinism: the walk only consumes an entry once it is final (depth below the sweep depth, so
+// no entry can be inserted before it any more), and it always takes the first matching entry of
+// the sorted list. The sequence of segments composited at a pixel is therefore the same whether
+// compositing runs early or once at the end, for any tile grid, index or thread count.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "engine/stats.h"
+#include "passes/zsweep/zsweep_types.h"
+
+namespace vf::detail {
+namespace {
+
+constexpr float kInfinity = std::numeric_limits<float>::infinity();
+
+// Slack on the double-precision crossing abscissa of an edge with a pixel row, relative to the
+// magnitudes involved; within it the exact predicate decides (a few thousand ulps: generous).
+constexpr double kRootSlack = 1e-12;
+
+// How many faces ahead in sweep order the sweep prefetches face records.
+constexpr std::size_t kPrefetchAhead = 8;
+
+// Live pixel-list entries per tile pixel beyond which the sweep flushes even before reaching the
+// target Z (a face spanning the whole depth would otherwise postpone every flush).
+constexpr std::size_t kGuardEntriesPerPixel = 16;
+
+struct Edge {
+  double ax, ay, bx, by;
+  double slope;  // (bx - ax) / (by - ay), unused for horizontal edges
+  enum Kind { kLower, kUpper, kHorizontal } kind;
+};
+
+class TileSweep {
+ public:
+  TileSweep(const TileContext& context, const TileRect& tile, SweepScratch& scratch,
+            SweepCounters& counters, std::span<glm::vec4> out)
+      : ctx_(context),
+        setup_(context.setup),
+        tile_(tile),
+        s_(scratch),
+        counters_(counters),
+        out_(out) {}
+
+  void run(std::span<const SweepItem> order) {
+    itemCount_ = order.size();
+    reset();
+    float targetZ = -kInfinity;
+    std::size_t i = 0;
+    while (i < order.size()) {
+      const uint64_t key = order[i].key;
+      const float sweepZ = key == 0 ? -kInfinity : sortKeyDepth(key);
+      // Reaching the target Z, or holding more entries than the memory guard allows, makes the
+      // touched pixels composite up to the sweep depth; any sweep depth is a valid flush point.
+      bool flushed = false;
+      if (ctx_.earlyCompositing && !s_.touched.empty() &&
+          (sweepZ >= targetZ || s_.live > kGuardEntriesPerPixel * tile_.pixels())) {
+        flushTouched(sweepZ);
+        flushed = true;
+      }
+      float farthest = -kInfinity;
+      for (; i < order.size() && order[i].key == key; ++i) {
+        // Faces come in depth order, scattered in memory: fetch their records ahead.
+        if (i + kPrefetchAhead < order.size()) {
+          const int32_t ahead = order[i + kPrefetchAhead].face;
+          __builtin_prefetch(&setup_.rasters[ahead]);
+          __builtin_prefetch(&setup_.rects[ahead]);
+          if (static_cast<std::size_t>(ahead) < setup_.faceCount) {
+            __builtin_prefetch(&ctx_.topology.faces[ahead]);
+            __builtin_prefetch(&ctx_.topology.faceCells[ahead]);
+          }
+        }
+        if (i + kPrefetchAhead / 2 < order.size()) {
+          const auto ahead = static_cast<std::size_t>(order[i + kPrefetchAhead / 2].face);
+          if (ahead < setup_.faceCount) {
+            for (const int32_t v : ctx_.topology.faces[ahead]) {
+              __builtin_prefetch(&setup_.screenX[v]);
+              __builtin_prefetch(&setup_.screenY[v]);
+            }
+          }
+        }
+        const int32_t face = order[i].face;
+        rasterize(static_cast<int32_t>(i), face);
+        farthest = std::max(farthest, setup_.rasters[face].depthMax);
+      }
+      // The next target is the farthest vertex of the faces just projected.
+      if (flushed || targetZ == -kInfinity) targetZ = farthest;
+    }
+    notePeak();
+    const Stopwatch watch;
+    const std::size_t n = tile_.pixels();
+    for (std::size_t p = 0; p < n; ++p) advance(static_cast<int32_t>(p), kInfinity);
+    counters_.compositeSeconds += watch.seconds();
+  }
+
+ private:
+  void reset() {
+    const std::size_t n = tile_.pixels();
+    if (s_.pixels.size() < n) s_.pixels.resize(n);
+    for (std::size_t p = 0; p < n; ++p) {
+      PixelList& list = s_.pixels[p];
+      list.cell = -1;
+      list.lastDepth = list.lastScalar = 0.f;
+      list.overflowHead = list.overflowTail = -1;
+      list.count = 0;
+      list.touched = 0;
+    }
+    s_.touched.clear();
+    s_.itemCells.resize(itemCount_);
+    s_.lengthPerDepth.resize(n);
+    std::fill(out_.begin(), out_.end(), glm::vec4(0.f));
+    s_.poolUsed = 0;
+    s_.freeHead = -1;
+    s_.live = 0;
+    const int w = tile_.width();
+    for (int j = 0; j < tile_.height(); ++j) {
+      for (int i = 0; i < w; ++i) {
+        s_.lengthPerDepth[static_cast<std::size_t>(j) * w + i] =
+            ctx_.view.lengthPerDepth(tile_.x0 + i + 0.5, tile_.y0 + j + 0.5);
+      }
+    }
+  }
+
+  static bool less(const PixelEntry& a, const PixelEntry& b) {
+    return a.depth < b.depth || (a.depth == b.depth && a.item < b.item);
+  }
+
+  int32_t allocateNode() {
+    if (s_.freeHead >= 0) {
+      const int32_t n = s_.freeHead;
+      s_.freeHead = s_.pool[n].next;
+      return n;
+    }
+    if (s_.poolUsed == s_.pool.size()) s_.pool.emplace_back();
+    return static_cast<int32_t>(s_.poolUsed++);
+  }
+
+  void releaseNode(int32_t n) {
+    s_.pool[n].next = s_.freeHead;
+    s_.freeHead = n;
+  }
+
+  // Sorted insertion into the overflow list; appending is the common case.
+  void insertOverflow(PixelList& list, const PixelEntry& e) {
+    const int32_t node = allocateNode();
+    OverflowEntry* pool = s_.pool.data();
+    pool[node].entry = e;
+    if (list.overflowTail >= 0 && !less(e, pool[list.overflowTail].entry)) {
+      pool[node].next = -1;
+      pool[list.overflowTail].next = node;
+      list.overflowTail = node;
+      return;
+    }
+    int32_t prev = -1, n = list.overflowHead;
+    while (n >= 0 && !less(e, pool[n].entry)) {
+      prev = n;
+      n = pool[n].next;
+    }
+    pool[node].next = n;
+    if (prev < 0) {
+      list.overflowHead = node;
+    } else {
+      pool[prev].next = node;
+    }
+    if (n < 0) list.overflowTail = node;
+  }
+
+  void pushOverflowFront(PixelList& list, const PixelEntry& e) {
+    const int32_t node = allocateNode();
+    s_.pool[node] = OverflowEntry{e, list.overflowHead};
+    list.overflowHead = node;
+    if (list.overflowTail < 0) list.overflowTail = node;
+  }
+
+  void insert(int32_t pixel, const PixelEntry& e) {
+    ++s_.live;
+    PixelList& list = s_.pixels[pixel];
+    if (!list.touched) {
+      list.touched = 1;
+      s_.touched.push_back(pixel);
+    }
+    int k = list.count;
+    if (k == kInlineEntries) {
+      if (!less(e, list.inlineEntries[k - 1])) {
+        insertOverflow(list, e);
+        return;
+      }
+      pushOverflowFront(list, list.inlineEntries[k - 1]);
+      --k;
+    } else {
+      ++list.count;
+    }
+    while (k > 0 && less(e, list.inlineEntries[k - 1])) {
+      list.inlineEntries[k] = list.inlineEntries[k - 1];
+      --k;
+    }
+    list.inlineEntries[k] = e;
+  }
+
+  void removeInline(PixelList& list, int k) {
+    for (int j = k + 1; j < list.count; ++j) list.inlineEntries[j - 1] = list.inlineEntries[j];
+    --list.count;
+    if (list.overflowHead >= 0) {
+      const int32_t n = list.overflowHead;
+      list.inlineEntries[list.count++] = s_.pool[n].entry;
+      list.overflowHead = s_.pool[n].next;
+      if (list.overflowHead < 0) list.overflowTail = -1;
+      releaseNode(n);
+    }
+  }
+
+  void removeOverflow(PixelList& list, int32_t prev, int32_t n) {
+    const int32_t next = s_.pool[n].next;
+    if (prev < 0) {
+      list.overflowHead = next;
+    } else {
+      s_.pool[prev].next = next;
+    }
+    if (list.overflowTail == n) list.overflowTail = prev;
+    releaseNode(n);
+  }
+
+  // Entries only accumulate between flushes, so the peak is seen on entering one.
+  void notePeak() {
+    counters_.peakEntries = std::max(counters_.peakEntries, static_cast<int64_t>(s_.live));
+  }
+
+  void flushTouched(float sweepZ) {
+    notePeak();
+    const Stopwatch watch;
+    for (const int32_t p : s_.touched) {
+      s_.pixels[p].touched = 0;
+      advance(p, sweepZ);
+    }
+    s_.touched.clear();
+    counters_.compositeSeconds += watch.seconds();
+  }
+
+  // Inside a cell: an entry on one of its faces (its exit). Outside: a boundary face or a
+  // pseudo-face (whose one cell makes it look like a boundary face).
+  bool continuesWalk(const PixelEntry& e, int32_t cell) const {
+    const auto& cells = s_.itemCells[e.item];
+    return cell >= 0 ? (cells[0] == cell || cells[1] == cell) : cells[1] < 0;
+  }
+
+  int32_t cellBeyond(const PixelEntry& e, int32_t cell) const {
+    const auto& cells = s_.itemCells[e.item];
+    if (cell < 0) return cells[0];
+    return cells[0] == cell ? cells[1] : cells[0];
+  }
+
+  // Walks the pixel's ray through every entry that is final below finalZ: always the first
+  // pending entry (in (depth, face) order) that continues the walk.
+  void advance(int32_t pixel, float finalZ) {
+    PixelList& list = s_.pixels[pixel];
+    glm::vec4& acc = out_[pixel];
+    for (;;) {
+      if (list.count == 0) return;
+      PixelEntry e{};
+      bool found = false;
+      bool exhausted = false;  // reached an entry that is not final yet
+      for (int k = 0; k < list.count; ++k) {
+        if (!(list.inlineEntries[k].depth < finalZ)) {
+          exhausted = true;
+          break;
+        }
+        if (continuesWalk(list.inlineEntries[k], list.cell)) {
+          e = list.inlineEntries[k];
+          removeInline(list, k);
+          found = true;
+          break;
+        }
+      }
+      if (!found && !exhausted) {
+        int32_t prev = -1, n = list.overflowHead;
+        while (n >= 0 && s_.pool[n].entry.depth < finalZ) {
+          if (continuesWalk(s_.pool[n].entry, list.cell)) {
+            e = s_.pool[n].entry;
+            removeOverflow(list, prev, n);
+            found = true;
+            break;
+          }
+          prev = n;
+          n = s_.pool[n].next;
+        }
+      }
+      if (!found) {
+        // Only inconsistent input (a cell whose exit was never hit) gets here with a cell; the
+        // rest of the ray is then walked as if it were outside.
+        if (finalZ == kInfinity && list.cell >= 0) {
+          list.cell = -1;
+          continue;
+        }
+        return;
+      }
+      --s_.live;
+      const int32_t nextCell = cellBeyond(e, list.cell);
+      if (list.cell >= 0) {
+        const double length =
+            (static_cast<double>(e.depth) - static_cast<double>(list.lastDepth)) *
+            s_.lengthPerDepth[pixel];
+        // Once opaque, nothing behind changes the pixel (the update would add exact zeros).
+        if (length > 0.0 && acc.a < 1.0f) {
+          const glm::dvec4 c = ctx_.integrator.integrate(list.lastScalar, e.scalar, length);
+          compositeUnder(acc, glm::vec4(c));
+          ++counters_.segments;
+        }
+      }
+      list.cell = nextCell;
+      list.lastDepth = e.depth;
+      list.lastScalar = e.scalar;
+    }
+  }
+
+  void rasterize(int32_t item, int32_t face) {
+    const FaceRaster& r = setup_.rasters[face];
+    const ScreenRect& rect = setup_.rects[face];
+    if (static_cast<std::size_t>(face) < setup_.faceCount) {
+      s_.itemCells[item] = ctx_.topology.faceCells[face];
+    } else {
+      s_.itemCells[item] = {setup_.pseudoCell[face - setup_.faceCount], -1};
+    }
+
+    double px[4], py[4];
+    int count = 3;
+    if (r.polygon < 0) {
+      const TriFace& tri = ctx_.topology.faces[face];
+      for (int k = 0; k < 3; ++k) {
+        px[k] = setup_.screenX[tri[k]];
+        py[k] = setup_.screenY[tri[k]];
+      }
+    } else {
+      const ScreenPolygon& poly = setup_.polygons[r.polygon];
+      count = poly.count;
+      for (int k = 0; k < count; ++k) {
+        px[k] = poly.x[k];
+        py[k] = poly.y[k];
+      }
+    }
+    const int o = r.orientation;
+    Edge edges[4];
+    for (int k = 0; k < count; ++k) {
+      Edge& e = edges[k];
+      e.ax = px[k];
+      e.ay = py[k];
+      e.bx = px[(k + 1) % count];
+      e.by = py[(k + 1) % count];
+      if (e.ay == e.by) {
+        e.kind = Edge::kHorizontal;
+        e.slope = 0;
+      } else {
+        e.slope = (e.bx - e.ax) / (e.by - e.ay);
+        // Inside means o * orient > 0, and orient grows with x at rate (ay - by).
+        e.kind = (o > 0) == (e.ay > e.by) ? Edge::kLower : Edge::kUpper;
+      }
+    }
+
+    const int c0 = std::max(static_cast<int>(rect.x0), tile_.x0);
+    const int c1 = std::min(static_cast<int>(rect.x1), tile_.x1) - 1;
+    const int j0 = std::max(static_cast<int>(rect.y0), tile_.y0);
+    const int j1 = std::min(static_cast<int>(rect.y1), tile_.y1);
+    if (c0 > c1) return;
+    const bool perspective = setup_.perspective;
+    const int w = tile_.width();
+    const float anchorX = anchorOf(rect.x0, rect.x1);
+    const float anchorY = anchorOf(rect.y0, rect.y1);
+
+    for (int j = j0; j < j1; ++j) {
+      const double cy = j + 0.5;
+      int lo = c0, hi = c1;
+      for (int k = 0; k < count && lo <= hi; ++k) {
+        const Edge& e = edges[k];
+        auto inside = [&](int i) { return insideEdge(e.ax, e.ay, e.bx, e.by, i + 0.5, cy, o); };
+        if (e.kind == Edge::kHorizontal) {
+          const int sx = e.bx > e.ax ? 1 : (e.bx < e.ax ? -1 : 0);
+          const int s = cy == e.ay ? sx : (cy > e.ay ? sx : -sx);
+          if (s != o) hi = lo - 1;
+          continue;
+        }
+        const double t = (cy - e.ay) * e.slope;
+        const double root = e.ax + t;
+        const double slack = kRootSlack * (1.0 + std::fabs(e.ax) + std::fabs(t));
+        if (!std::isfinite(root)) {
+          // Cannot happen for finite polygons; decide pixel by pixel to stay exact.
+          while (lo <= hi && !inside(lo)) ++lo;
+          while (hi >= lo && !inside(hi)) --hi;
+          continue;
+        }
+        if (e.kind == Edge::kLower) {
+          // Inside from the first centre at or after the root.
+          if (lo + 0.5 > root + slack) continue;
+          if (hi + 0.5 < root - slack) {
+            hi = lo - 1;
+            continue;
+          }
+          int first = static_cast<int>(firstCentreAtOrAfter(std::clamp(root, lo - 1.0, hi + 2.0)));
+          if (first + 0.5 - root <= slack || root - (first - 0.5) <= slack) {
+            while (first > lo && inside(first - 1)) --first;
+            while (first <= hi && !inside(first)) ++first;
+          }
+          lo = std::max(lo, first);
+        } else {
+          // Inside up to the last centre strictly before the root.
+          if (hi + 0.5 < root - slack) continue;
+          if (lo + 0.5 > root + slack) {
+            hi = lo - 1;
+            continue;
+          }
+          int last =
+              static_cast<int>(firstCentreAtOrAfter(std::clamp(root, lo - 1.0, hi + 2.0))) - 1;
+          if (last + 1.5 - root <= slack || root - (last + 0.5) <= slack) {
+            while (last < hi && inside(last + 1)) ++last;
+            while (last >= lo && !inside(last)) --last;
+          }
+          hi = std::min(hi, last);
+        }
+      }
+      if (lo > hi) continue;
+
+      const float dy = static_cast<float>(cy) - anchorY;
+      const float rowA = r.a0 + r.ay * dy;
+      const float rowB = r.b0 + r.by * dy;
+      const int32_t rowBase = (j - tile_.y0) * w - tile_.x0;
+      counters_.intersections += hi - lo + 1;
+      for (int i = lo; i <= hi; ++i) {
+        const float dx = (static_cast<float>(i) + 0.5f) - anchorX;
+        const float a = rowA + r.ax * dx;
+        const float b = rowB + r.bx * dx;
+        float depth = a, scalar = b;
+        if (perspective) {
+          depth = 1.0f / a;
+          scalar = b * depth;
+        }
+        // Clamped to the face's ranges; NaN (a = 0 on a degenerate face) becomes the minimum.
+        depth = depth > r.depthMin ? depth : r.depthMin;
+        depth = depth < r.depthMax ? depth : r.depthMax;
+        scalar = scalar > r.scalarMin ? scalar : r.scalarMin;
+        scalar = scalar < r.scalarMax ? scalar : r.scalarMax;
+        insert(rowBase + i, PixelEntry{depth, scalar, item});
+      }
+    }
+  }
+
+  const TileContext& ctx_;
+  const FrameSetup& setup_;
+  const TileRect tile_;
+  SweepScratch& s_;
+  SweepCounters& counters_;
+  std::span<glm::vec4> out_;
+  std::size_t itemCount_ = 0;
+};
+
+}  // namespace
+
+void sweepTile(const TileContext& context, const TileRect& tile,
+               std::span<const SweepItem> order, SweepScratch& scratch, SweepCounters& counters,
+               std::span<glm::vec4> out) {
+  TileSweep(context, tile, scratch, counters, out).run(order);
+}
+
+}  // namespace vf::detail

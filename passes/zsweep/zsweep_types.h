@@ -1,0 +1,235 @@
+#pragma once
+// Types shared by the ZSWEEP passes (private to passes/zsweep). See README.md for the data flow.
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include <glm/vec4.hpp>
+
+#include "engine/camera.h"
+#include "engine/image.h"
+#include "engine/integrator.h"
+#include "engine/mesh.h"
+#include "engine/spatial_index.h"
+
+namespace vf::detail {
+
+// Sort key of a vertex: its float view depth in the high word (as an order-preserving unsigned
+// integer), its id in the low word, so that keys order by (depth, id) and ties are deterministic.
+inline uint64_t vertexSortKey(float depth, int32_t vertex) {
+  uint32_t bits = 0;
+  std::memcpy(&bits, &depth, sizeof bits);
+  bits = (bits & 0x80000000u) ? ~bits : (bits | 0x80000000u);
+  return (static_cast<uint64_t>(bits) << 32) | static_cast<uint32_t>(vertex);
+}
+
+inline float sortKeyDepth(uint64_t key) {
+  uint32_t bits = static_cast<uint32_t>(key >> 32);
+  bits = (bits & 0x80000000u) ? (bits & 0x7fffffffu) : ~bits;
+  float depth = 0;
+  std::memcpy(&depth, &bits, sizeof depth);
+  return depth;
+}
+
+// Up to four screen points of a polygon that is not simply a face's own three projected
+// vertices: faces clipped by the near plane and near-plane cross-sections of cells.
+struct ScreenPolygon {
+  int count = 0;
+  std::array<double, 4> x{};
+  std::array<double, 4> y{};
+};
+
+// Everything rasterization needs about one projected face (or near-plane pseudo-face).
+// Depth and scalar are affine in pixel coordinates relative to the anchor (faceAnchor): for
+// perspective views a = 1/depth and b = scalar/depth (perspective-correct), for parallel views
+// a = depth, b = scalar.
+struct FaceRaster {
+  float a0, ax, ay;
+  float b0, bx, by;
+  float depthMin, depthMax;    // clamp range of the interpolated depth (and the target Z)
+  float scalarMin, scalarMax;  // clamp range of the interpolated scalar
+  int32_t polygon;             // -1: the face's own vertices; else index into polygons
+  int8_t orientation;          // sign of the projected polygon's exact signed area
+};
+
+// The pixel centre nearest the middle of a face's pixel bounds: the origin of its interpolation,
+// so that the float terms stay small over the pixels it covers.
+inline float anchorOf(float lo, float hi) { return std::floor(0.5f * (lo + hi)) + 0.5f; }
+
+// Output of face setup: read-only for every tile of the frame.
+struct FrameSetup {
+  bool perspective = true;
+  double nearDepth = 0;  // effective near depth (> 0 for perspective views)
+  int widthPx = 0, heightPx = 0;
+  std::size_t faceCount = 0;  // real faces; pseudo-faces have ids faceCount + k
+
+  std::vector<double> vertexDepth;       // per vertex
+  std::vector<double> screenX, screenY;  // per vertex (undefined behind the near plane)
+  std::vector<uint64_t> vertexKey;       // per vertex
+
+  // Per face id (real faces first, then pseudo-faces).
+  std::vector<ScreenRect> rects;         // pixel index ranges, empty when culled
+  std::vector<FaceRaster> rasters;
+  std::vector<uint64_t> sweepKey;        // key of the face's nearest vertex (pseudo-faces: 0)
+  std::vector<ScreenPolygon> polygons;
+  std::vector<int32_t> pseudoCell;       // the cell of each pseudo-face
+
+  std::size_t totalFaces() const { return rects.size(); }
+  std::span<const ScreenRect> realFaceRects() const {
+    return std::span<const ScreenRect>(rects.data(), faceCount);
+  }
+};
+
+struct FaceSetupInput {
+  const TetMesh& mesh;
+  const MeshTopology& topology;
+  const std::vector<float>& scalars;
+  const View& view;
+};
+
+// Fills `out`, reusing its storage from an earlier frame.
+void runFaceSetup(const FaceSetupInput& input, FrameSetup& out);
+
+// One face in a tile's sweep order.
+struct SweepItem {
+  uint64_t key;
+  int32_t face;
+};
+
+// Tiles: half-open pixel ranges.
+struct TileRect {
+  int x0, y0, x1, y1;
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+  std::size_t pixels() const { return static_cast<std::size_t>(width()) * height(); }
+};
+
+// One intersection of a pixel's ray with a face (or pseudo-face). `item` is the face's position
+// in the tile's sweep order, which sorts by (key, face id) in every tile alike, so it breaks depth
+// ties deterministically and indexes the tile's compact copy of the face's cells.
+struct PixelEntry {
+  float depth;
+  float scalar;
+  int32_t item;
+};
+
+// Entries beyond a pixel's inline slots, in a per-thread pool.
+struct OverflowEntry {
+  PixelEntry entry;
+  int32_t next;  // -1 at the end
+};
+
+// A pixel's sweep state and its depth-sorted pending intersections: the first kInlineEntries in
+// place (two cache lines, no pointer chasing), the rest in a sorted overflow list, every overflow
+// entry after every inline one. The accumulated colour lives in the tile's output buffer.
+inline constexpr int kInlineEntries = 8;
+struct alignas(64) PixelList {
+  int32_t cell;          // the cell the ray is in after the last consumed entry, -1 outside
+  float lastDepth;       // depth and scalar of the last consumed entry
+  float lastScalar;
+  int32_t overflowHead;  // -1 when none
+  int32_t overflowTail;
+  uint16_t count;        // inline entries in use; kInlineEntries whenever overflow is in use
+  uint16_t touched;      // listed in the touched pixels since the last flush
+  PixelEntry inlineEntries[kInlineEntries];
+};
+static_assert(sizeof(PixelList) == 128);
+
+// Per-thread counters of one frame.
+struct SweepCounters {
+  int64_t facesProjected = 0;
+  int64_t intersections = 0;
+  int64_t segments = 0;
+  int64_t peakEntries = 0;
+  double compositeSeconds = 0;
+  std::vector<uint8_t> projections;  // per face id: tiles this thread projected it in (saturated)
+  void countProjection(std::size_t face, std::size_t faceCount) {
+    if (projections.size() < faceCount) projections.resize(faceCount, 0);
+    ++facesProjected;
+    if (projections[face] < 255) ++projections[face];
+  }
+};
+
+// Per-thread scratch reused across tiles and frames (no per-pixel heap allocation).
+struct SweepScratch {
+  std::vector<int32_t> queried;
+  std::vector<PixelList> pixels;
+  std::vector<OverflowEntry> pool;
+  int32_t freeHead = -1;
+  std::size_t poolUsed = 0;  // bump pointer into pool
+  std::size_t live = 0;      // entries currently pending in the tile's pixel lists
+  std::vector<int32_t> touched;
+  std::vector<double> lengthPerDepth;
+  std::vector<std::array<int32_t, 2>> itemCells;  // cells of each face of the sweep order
+};
+
+// Frame-wide context of the tile passes.
+struct TileContext {
+  const FrameSetup& setup;
+  const MeshTopology& topology;
+  const View& view;
+  const SpatialIndex& index;
+  const Integrator& integrator;
+  bool earlyCompositing;
+};
+
+// Tile shaft query: the tile's faces in sweep order (by the key of their nearest vertex).
+void queryTile(const TileContext& context, const TileRect& tile, SweepScratch& scratch,
+               SweepCounters& counters, std::vector<SweepItem>& order);
+
+// The sequential ZSWEEP on one tile; writes the tile's premultiplied RGBA, row by row, to out.
+void sweepTile(const TileContext& context, const TileRect& tile,
+               std::span<const SweepItem> order, SweepScratch& scratch, SweepCounters& counters,
+               std::span<glm::vec4> out);
+
+// Copies a tile's pixels into the frame.
+void writeTile(const TileRect& tile, std::span<const glm::vec4> pixels, Image& image);
+
+// Exact sign of the orientation determinant (bx-ax)(cy-ay) - (by-ay)(cx-ax) for finite doubles.
+int exactOrientSign(double ax, double ay, double bx, double by, double cx, double cy);
+
+inline int orientSign(double ax, double ay, double bx, double by, double cx, double cy) {
+  // The filter bound is Shewchuk's orient2d error bound (3 + 16 eps) eps, widened tenfold.
+  constexpr double kFilter = 3.4e-15;
+  const double left = (bx - ax) * (cy - ay);
+  const double right = (by - ay) * (cx - ax);
+  const double det = left - right;
+  const double bound = kFilter * (std::fabs(left) + std::fabs(right));
+  if (det > bound) return 1;
+  if (-det > bound) return -1;
+  return exactOrientSign(ax, ay, bx, by, cx, cy);
+}
+
+// Whether the point (cx, cy) is on the inner side of the directed edge a->b of a polygon of the
+// given orientation. Points exactly on the edge line are decided as if moved by (e, e^2) for an
+// infinitesimal e: every face sharing the edge decides the same way, so a pixel centre on a shared
+// edge or vertex is covered exactly once per layer (watertight), with no epsilon.
+inline bool insideEdge(double ax, double ay, double bx, double by, double cx, double cy,
+                       int orientation) {
+  int s = orientSign(ax, ay, bx, by, cx, cy);
+  if (s == 0) s = (ay != by) ? (ay > by ? 1 : -1) : (bx > ax ? 1 : (bx < ax ? -1 : 0));
+  return s == orientation;
+}
+
+// First pixel index i with i + 0.5 >= x (x finite), exactly.
+inline double firstCentreAtOrAfter(double x) {
+  double c = std::ceil(x - 0.5);
+  if (c - 0.5 >= x) c -= 1.0;
+  if (c + 0.5 < x) c += 1.0;
+  return c;
+}
+
+// Last pixel index i with i + 0.5 <= x (x finite), exactly.
+inline double lastCentreAtOrBefore(double x) {
+  double c = std::floor(x - 0.5);
+  if (c + 1.5 <= x) c += 1.0;
+  if (c + 0.5 > x) c -= 1.0;
+  return c;
+}
+
+}  // namespace vf::detail

@@ -1,0 +1,120 @@
+// ZSWEEP images are bit-identical whatever the thread count, tile grid, early compositing and
+// spatial index: the per-pixel sequence of float operations depends on none of them.
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/geometric.hpp>
+#include <gtest/gtest.h>
+
+#include "datasets/generators.h"
+#include "engine/flow_graph.h"
+#include "engine/renderer.h"
+
+namespace vf {
+namespace {
+
+SceneData spxStyleScene() {
+  SceneData data;
+  auto mesh = std::make_shared<const TetMesh>(makeSpxStyleMesh());
+  data.topology = std::make_shared<const MeshTopology>(buildTopology(*mesh));
+  data.scalars = &mesh->fields.at(0);
+  data.bounds.lo = data.bounds.hi = glm::dvec3(mesh->positions.at(0));
+  for (const glm::vec3& p : mesh->positions) {
+    data.bounds.lo = glm::min(data.bounds.lo, glm::dvec3(p));
+    data.bounds.hi = glm::max(data.bounds.hi, glm::dvec3(p));
+  }
+  const double diagonal = glm::length(data.bounds.hi - data.bounds.lo);
+  data.mesh = std::move(mesh);
+  data.transferFunction =
+      TransferFunction({{0.2, {0.1, 0.2, 0.9}}, {0.55, {0.9, 0.8, 0.1}}, {1.0, {0.9, 0.1, 0.1}}},
+                       {{0.2, 0.05}, {0.45, 0.9}, {0.7, 0.2}, {1.0, 0.6}}, 0.15 * diagonal);
+  return data;
+}
+
+struct Variant {
+  std::string name;
+  int threads;
+  int tiles;
+  bool early;
+  IndexKind index;
+};
+
+Image renderVariant(const SceneData& data, const View& view, const Variant& v) {
+  const ThreadLimit limit(v.threads);
+  RenderOptions options;
+  options.tilesX = options.tilesY = v.tiles;
+  options.earlyCompositing = v.early;
+  options.index = v.index;
+  RunStats stats;
+  return makeRenderer(data, options, stats)->renderFrame(view, stats);
+}
+
+bool bitIdentical(const Image& a, const Image& b) {
+  return a.width == b.width && a.height == b.height &&
+         std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(glm::vec4)) == 0;
+}
+
+int differingPixels(const Image& a, const Image& b) {
+  int n = 0;
+  for (std::size_t k = 0; k < a.pixels.size(); ++k) {
+    n += std::memcmp(&a.pixels[k], &b.pixels[k], sizeof(glm::vec4)) != 0 ? 1 : 0;
+  }
+  return n;
+}
+
+void expectAllVariantsIdentical(const SceneData& data, const View& view) {
+  const Variant base{"2 threads, 16x16, early, octree", 2, 16, true, IndexKind::Octree};
+  const Image expected = renderVariant(data, view, base);
+  float total = 0;
+  for (const glm::vec4& p : expected.pixels) total += p.a;
+  ASSERT_GT(total, 10.0f) << "the view shows nothing: the comparison would be vacuous";
+  const Variant variants[] = {
+      {"1 thread", 1, 16, true, IndexKind::Octree},
+      {"tiles 1x1", 2, 1, true, IndexKind::Octree},
+      {"tiles 4x4", 2, 4, true, IndexKind::Octree},
+      {"tiles 64x64", 2, 64, true, IndexKind::Octree},
+      {"1 thread, tiles 1x1", 1, 1, true, IndexKind::Octree},
+      {"no early compositing", 2, 16, false, IndexKind::Octree},
+      {"no early compositing, tiles 4x4", 1, 4, false, IndexKind::Octree},
+      {"index none", 2, 16, true, IndexKind::None},
+      {"index none, tiles 64x64, 1 thread", 1, 64, true, IndexKind::None},
+  };
+  for (const Variant& v : variants) {
+    const Image got = renderVariant(data, view, v);
+    EXPECT_TRUE(bitIdentical(expected, got))
+        << v.name << ": " << differingPixels(expected, got) << " pixels differ from " << base.name;
+  }
+}
+
+TEST(ZSweepDeterminism, PerspectiveView) {
+  const SceneData data = spxStyleScene();
+  Camera camera = frameBounds(data.bounds);
+  const glm::dvec3 centre = 0.5 * (data.bounds.lo + data.bounds.hi);
+  camera.position = centre + glm::length(camera.position - centre) *
+                                 glm::normalize(glm::dvec3(0.5, 0.45, 0.74));
+  expectAllVariantsIdentical(data, View(camera, 96, 96));
+}
+
+TEST(ZSweepDeterminism, ParallelView) {
+  const SceneData data = spxStyleScene();
+  Camera camera = frameBounds(data.bounds);
+  camera.parallelProjection = true;
+  expectAllVariantsIdentical(data, View(camera, 80, 96));
+}
+
+TEST(ZSweepDeterminism, CameraInsideTheMesh) {
+  const SceneData data = spxStyleScene();
+  const Tet& t = data.mesh->tets[data.mesh->tetCount() / 3];
+  glm::dvec3 inside(0.0);
+  for (int32_t v : t) inside += 0.25 * glm::dvec3(data.mesh->positions[v]);
+  Camera camera;
+  camera.position = inside;
+  camera.focalPoint = 0.5 * (data.bounds.lo + data.bounds.hi);
+  camera.viewAngleDeg = 80;
+  expectAllVariantsIdentical(data, View(camera, 64, 64));
+}
+
+}  // namespace
+}  // namespace vf

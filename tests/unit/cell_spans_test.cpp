@@ -1,0 +1,132 @@
+// The ray caster's hit -> cell span -> pixel passes on hand-made hit lists (passes/raycast).
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "engine/integrator.h"
+#include "passes/raycast/raycast_passes.h"
+
+namespace vf::detail {
+namespace {
+
+// Spans are copied from the hits without arithmetic, so they are compared exactly.
+constexpr double kExact = 0.0;
+// The exact integrator against 1 - exp(-tau L): its stated accuracy is 1e-9 relative.
+constexpr double kIntegratorTolerance = 1e-9;
+
+HitPoint hit(double t, int32_t a, int32_t b, double scalar = 0.0) { return {t, scalar, {a, b}}; }
+
+std::vector<CellSpan> spansOf(const std::vector<HitPoint>& hits) {
+  CellSpanIndex index;
+  std::vector<CellSpan> spans;
+  buildCellSpans(hits, index, spans);
+  return spans;
+}
+
+TEST(CellSpans, GenericRayGivesOneSpanPerCellInOrder) {
+  // Outside -> cell 4 -> cell 7 -> outside.
+  const auto spans = spansOf({hit(1.0, 4, -1, 0.1), hit(2.0, 4, 7, 0.2), hit(3.5, 7, -1, 0.3)});
+  ASSERT_EQ(spans.size(), 2u);
+  EXPECT_EQ(spans[0].cell, 4);
+  EXPECT_NEAR(spans[0].tFront, 1.0, kExact);
+  EXPECT_NEAR(spans[0].tBack, 2.0, kExact);
+  EXPECT_NEAR(spans[0].scalarFront, 0.1, kExact);
+  EXPECT_NEAR(spans[0].scalarBack, 0.2, kExact);
+  EXPECT_EQ(spans[1].cell, 7);
+  EXPECT_NEAR(spans[1].tFront, 2.0, kExact);
+  EXPECT_NEAR(spans[1].tBack, 3.5, kExact);
+}
+
+TEST(CellSpans, TiesAtAnEdgeInAnyOrderGiveTheSameSpans) {
+  // A ray through an edge shared by four cells 0..3 (faces 0|1, 1|2, 2|3, 3|0 at depth 2), coming
+  // from cell 0 (entered at 1) and going on in cell 2 (left at 3). However the four tied faces
+  // are ordered, cell 0 spans [1, 2], cell 2 spans [2, 3], cells 1 and 3 are only touched.
+  std::vector<HitPoint> tie = {hit(2.0, 0, 1), hit(2.0, 1, 2), hit(2.0, 2, 3), hit(2.0, 3, 0)};
+  std::sort(tie.begin(), tie.end(),
+            [](const HitPoint& a, const HitPoint& b) { return a.cells < b.cells; });
+  do {
+    std::vector<HitPoint> hits = {hit(1.0, 0, -1)};
+    hits.insert(hits.end(), tie.begin(), tie.end());
+    hits.push_back(hit(3.0, 2, -1));
+    double length[4] = {0, 0, 0, 0};
+    for (const CellSpan& s : spansOf(hits)) length[s.cell] += s.tBack - s.tFront;
+    EXPECT_NEAR(length[0], 1.0, kExact);
+    EXPECT_NEAR(length[1], 0.0, kExact);
+    EXPECT_NEAR(length[2], 1.0, kExact);
+    EXPECT_NEAR(length[3], 0.0, kExact);
+  } while (std::next_permutation(
+      tie.begin(), tie.end(),
+      [](const HitPoint& a, const HitPoint& b) { return a.cells < b.cells; }));
+}
+
+TEST(CellSpans, CellStaysOpenWhileOtherCellsAreHitAlongItsFace) {
+  // A ray lying in the face between cell 5 (one side) and cells 8, 9 (other side): cell 5 is hit
+  // at 1 and 4, while 8 and 9 meet at 2.5 in between. Cell 5 still gets [1, 4].
+  const auto spans = spansOf(
+      {hit(1.0, 5, -1), hit(1.0, 8, -1), hit(2.5, 8, 9), hit(4.0, 5, -1), hit(4.0, 9, -1)});
+  ASSERT_EQ(spans.size(), 3u);
+  EXPECT_EQ(spans[0].cell, 5);
+  EXPECT_NEAR(spans[0].tBack, 4.0, kExact);
+}
+
+TEST(CellSpans, RayStartingInsideACellGetsThatCellFromItsStart) {
+  // The unit corner tet with scalar = x. A ray from (0.1, 0.1, 0.1) along +x leaves through the
+  // face x + y + z = 1 at depth 0.7: the only hit, and its cell is extended back to depth 0.
+  TetMesh mesh;
+  mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  mesh.tets = {{0, 1, 2, 3}};
+  const std::vector<float> scalars = {0.0f, 1.0f, 0.0f, 0.0f};
+  std::vector<CellSpan> spans = {{0, 0.7, 0.7, 0.8, 0.8}};
+  ASSERT_TRUE(extendStartSpan({0.1, 0.1, 0.1}, 0.0, mesh, scalars.data(), 1e-6, spans));
+  ASSERT_EQ(spans.size(), 1u);
+  EXPECT_NEAR(spans[0].tFront, 0.0, kExact);
+  EXPECT_NEAR(spans[0].tBack, 0.7, kExact);
+  EXPECT_NEAR(spans[0].scalarFront, 0.1, 1e-12);  // barycentric interpolation in double
+  // A start point outside the tet leaves the spans alone.
+  std::vector<CellSpan> outside = {{0, 0.7, 0.7, 0.8, 0.8}};
+  EXPECT_FALSE(extendStartSpan({-0.1, 0.1, 0.1}, 0.0, mesh, scalars.data(), 1e-6, outside));
+  EXPECT_NEAR(outside[0].tFront, 0.7, kExact);
+}
+
+class ConstantIntegrator : public ::testing::Test {
+ protected:
+  // Constant extinction 2 per unit length, white: a segment of length L has alpha 1 - exp(-2 L).
+  ConstantIntegrator()
+      : integrator_(makeIntegrator(
+            TransferFunction({{0.0, {1, 1, 1}}, {1.0, {1, 1, 1}}}, {{0.0, 2.0}, {1.0, 2.0}}, 1.0),
+            IntegratorOptions{})) {}
+  std::unique_ptr<Integrator> integrator_;
+};
+
+TEST_F(ConstantIntegrator, OverlappingSpansAreCountedOnce) {
+  // Two cells sharing the face the ray lies in both span [1, 3]; a third follows at [3, 4].
+  const std::vector<CellSpan> spans = {
+      {5, 1.0, 3.0, 0.5, 0.5}, {6, 1.0, 3.0, 0.5, 0.5}, {7, 3.0, 4.0, 0.5, 0.5}};
+  glm::dvec4 rgba(0.0);
+  EXPECT_EQ(integrateSpans(spans, 0.0, 1.0, *integrator_, 1.0, rgba), 2);
+  EXPECT_NEAR(rgba.a, 1.0 - std::exp(-2.0 * 3.0), kIntegratorTolerance);
+}
+
+TEST_F(ConstantIntegrator, EmptySpansAndTheNearDepthAreRespected) {
+  // A touched cell (empty span) contributes nothing; the part before startT is not seen; world
+  // length is depth times lengthPerDepth.
+  const std::vector<CellSpan> spans = {{1, 0.5, 0.5, 0.5, 0.5}, {2, 0.5, 2.0, 0.5, 0.5}};
+  glm::dvec4 rgba(0.0);
+  EXPECT_EQ(integrateSpans(spans, 1.0, 1.5, *integrator_, 1.0, rgba), 1);
+  EXPECT_NEAR(rgba.a, 1.0 - std::exp(-2.0 * 1.0 * 1.5), kIntegratorTolerance);
+}
+
+TEST_F(ConstantIntegrator, StopsOnceAlphaReachesTheThreshold) {
+  std::vector<CellSpan> spans;
+  for (int i = 0; i < 10; ++i) spans.push_back({i, i * 0.5, (i + 1) * 0.5, 0.5, 0.5});
+  glm::dvec4 rgba(0.0);
+  // Each span has alpha 1 - exp(-1); after k spans alpha is 1 - exp(-k): 0.9 is passed at k = 3.
+  EXPECT_EQ(integrateSpans(spans, 0.0, 1.0, *integrator_, 0.9, rgba), 3);
+  EXPECT_NEAR(rgba.a, 1.0 - std::exp(-3.0), kIntegratorTolerance);
+}
+
+}  // namespace
+}  // namespace vf::detail
