@@ -332,6 +332,7 @@ template <typename Out>
 void decodeIntegers(const unsigned char* bytes, std::size_t count, SampleType type, bool bigEndian,
                     Out* out) {
   using namespace integer_decode;
+  if (count == 0) return;  // `bytes` and `out` may be null then
   const bool swap = bigEndian != (std::endian::native == std::endian::big);
   switch (type) {
     case SampleType::I8:

@@ -397,7 +397,7 @@ void decodeAscii(const VtkXmlFile& file, const pugi::xml_node& node, DecodedArra
     values.push_back(v);
   }
   array.owned.resize(values.size() * sizeof(double));
-  std::memcpy(array.owned.data(), values.data(), array.owned.size());
+  if (!values.empty()) std::memcpy(array.owned.data(), values.data(), array.owned.size());
   array.adoptOwned();
 }
 

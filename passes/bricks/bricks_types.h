@@ -231,8 +231,8 @@ struct RayPacket {
 };
 
 // 1 - (1 - a)^e for a in [0, 1] and e > 0, without pow: log2 through atanh, exp2 through expm1,
-// both as polynomials, with the small-a branch computed from a itself so that thin samples keep
-// their relative precision (error ~ 3e-7 relative, against pow's cancellation in 1 - (1 - a)^e).
+// both as polynomials, the small-a branch computed from a itself so that thin samples keep their
+// relative precision (at most 4.5e-7 relative error over a in [1e-8, 1], e in [1e-3, 50]).
 float correctedAlpha(float a, float e);
 
 // cast_brick.cpp: the portable kernel. march_avx2.cpp: the AVX2 kernel (same contract, compiled

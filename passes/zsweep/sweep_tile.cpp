@@ -152,34 +152,30 @@ class TileSweep {
     s_.freeHead = n;
   }
 
-  // Sorted insertion into the overflow list; appending is the common case.
+  // Sorted insertion into the overflow list, walking back from its tail.
   void insertOverflow(PixelList& list, const PixelEntry& e) {
     const int32_t node = allocateNode();
     OverflowEntry* pool = s_.pool.data();
-    pool[node].entry = e;
-    if (list.overflowTail >= 0 && !less(e, pool[list.overflowTail].entry)) {
-      pool[node].next = -1;
-      pool[list.overflowTail].next = node;
-      list.overflowTail = node;
-      return;
-    }
-    int32_t prev = -1, n = list.overflowHead;
-    while (n >= 0 && !less(e, pool[n].entry)) {
-      prev = n;
-      n = pool[n].next;
-    }
-    pool[node].next = n;
-    if (prev < 0) {
-      list.overflowHead = node;
+    int32_t after = list.overflowTail;
+    while (after >= 0 && less(e, pool[after].entry)) after = pool[after].prev;
+    const int32_t before = after >= 0 ? pool[after].next : list.overflowHead;
+    pool[node] = OverflowEntry{e, after, before};
+    if (after >= 0) {
+      pool[after].next = node;
     } else {
-      pool[prev].next = node;
+      list.overflowHead = node;
     }
-    if (n < 0) list.overflowTail = node;
+    if (before >= 0) {
+      pool[before].prev = node;
+    } else {
+      list.overflowTail = node;
+    }
   }
 
   void pushOverflowFront(PixelList& list, const PixelEntry& e) {
     const int32_t node = allocateNode();
-    s_.pool[node] = OverflowEntry{e, list.overflowHead};
+    s_.pool[node] = OverflowEntry{e, -1, list.overflowHead};
+    if (list.overflowHead >= 0) s_.pool[list.overflowHead].prev = node;
     list.overflowHead = node;
     if (list.overflowTail < 0) list.overflowTail = node;
   }
@@ -215,20 +211,22 @@ class TileSweep {
     if (list.overflowHead >= 0) {
       const int32_t n = list.overflowHead;
       list.inlineEntries[list.count++] = s_.pool[n].entry;
-      list.overflowHead = s_.pool[n].next;
-      if (list.overflowHead < 0) list.overflowTail = -1;
-      releaseNode(n);
+      removeOverflow(list, n);
     }
   }
 
-  void removeOverflow(PixelList& list, int32_t prev, int32_t n) {
-    const int32_t next = s_.pool[n].next;
-    if (prev < 0) {
-      list.overflowHead = next;
-    } else {
+  void removeOverflow(PixelList& list, int32_t n) {
+    const int32_t prev = s_.pool[n].prev, next = s_.pool[n].next;
+    if (prev >= 0) {
       s_.pool[prev].next = next;
+    } else {
+      list.overflowHead = next;
     }
-    if (list.overflowTail == n) list.overflowTail = prev;
+    if (next >= 0) {
+      s_.pool[next].prev = prev;
+    } else {
+      list.overflowTail = prev;
+    }
     releaseNode(n);
   }
 
@@ -284,16 +282,14 @@ class TileSweep {
         }
       }
       if (!found && !exhausted) {
-        int32_t prev = -1, n = list.overflowHead;
-        while (n >= 0 && s_.pool[n].entry.depth < finalZ) {
+        for (int32_t n = list.overflowHead; n >= 0 && s_.pool[n].entry.depth < finalZ;
+             n = s_.pool[n].next) {
           if (continuesWalk(s_.pool[n].entry, list.cell)) {
             e = s_.pool[n].entry;
-            removeOverflow(list, prev, n);
+            removeOverflow(list, n);
             found = true;
             break;
           }
-          prev = n;
-          n = s_.pool[n].next;
         }
       }
       if (!found) {

@@ -118,10 +118,11 @@ struct PixelEntry {
   int32_t item;
 };
 
-// Entries beyond a pixel's inline slots, in a per-thread pool.
+// Entries beyond a pixel's inline slots, in a per-thread pool: a doubly linked sorted list, so
+// that insertions near its end (the common case) walk back from the tail.
 struct OverflowEntry {
   PixelEntry entry;
-  int32_t next;  // -1 at the end
+  int32_t prev, next;  // -1 at the ends
 };
 
 // A pixel's sweep state and its depth-sorted pending intersections: the first kInlineEntries in

@@ -25,11 +25,12 @@
 namespace vf {
 namespace {
 
-// Bricking only regroups the over operations of each ray (the samples are bit-identical), so the
-// images agree to float rounding of a few dozen regrouped operations (the bound).
+// Bricking only regroups the over operations of each ray (the samples are bit-identical, the
+// kernels accumulate in double), so the images differ by the float rounding of each sub-image and
+// of the blends (measured at most 2.4e-7 here, 2.4e-7 on 256^3 too); 1e-6 is the bound.
 constexpr double kRegroupTolerance = 1e-6;
-// Vector vs portable kernel: ~50 samples per ray, each differing by a few float roundings; the
-// measured maximum is 4.8e-7, and 2e-6 keeps a factor 4 of margin.
+// Vector vs portable kernel: ~50 samples per ray, each differing by a few float roundings (fused
+// multiply-adds); the measured maximum is 4.2e-7, and 2e-6 keeps a factor 4 of margin.
 constexpr double kKernelTolerance = 2e-6;
 // A wrong blending order composites opaque-ish layers in the wrong order; anything above 1e-2 is
 // far outside rounding and shows the order is what makes the result right.

@@ -119,6 +119,21 @@ TEST(BlendOperator, OrderMatters) {
   EXPECT_EQ(over(blue, red), blue);
 }
 
+// The pow-free opacity correction of the marching kernels against -expm1(e log1p(-a)) in double
+// (which, unlike 1 - pow(1 - a, e), does not cancel for thin samples).
+TEST(OpacityCorrection, MatchesTheClosedFormToFloatPrecision) {
+  // Measured at most 4.5e-7 relative; 1e-6 is a few float roundings of the two polynomials.
+  constexpr double kRelative = 1e-6;
+  for (float e : {0.001f, 0.125f, 0.625f, 1.0f, 2.0f, 50.0f}) {
+    for (int i = 0; i <= 20000; ++i) {
+      const float a = i < 100 ? std::pow(10.0f, -8.0f + 0.08f * i) : i / 20000.0f;
+      const double exact = -std::expm1(double(e) * std::log1p(-double(a)));
+      ASSERT_NEAR(detail::correctedAlpha(a, e), exact, kRelative * exact) << "a=" << a << " e=" << e;
+    }
+    EXPECT_EQ(detail::correctedAlpha(1.0f, e), 1.0f);
+  }
+}
+
 // Random sub-images at random rectangles of a small frame, blended by both schedules, against the
 // per-pixel serial composite in the same order.
 TEST(BlendSchedules, PipelineAndTreeEqualTheSerialComposite) {
