@@ -23,7 +23,9 @@ struct CompareArgs {
 };
 
 // JSON has no infinity: identical images report PSNR as the string "inf".
-Json psnrJson(double psnr) { return std::isfinite(psnr) ? Json(psnr) : Json("inf"); }
+Json psnrJson(double psnr) {
+  return std::isfinite(psnr) ? Json(psnr) : Json("inf");
+}
 
 Json channelJson(const ChannelError& e) {
   return {{"rmse", e.rmse}, {"psnr", psnrJson(e.psnr)}, {"max_abs", e.maxAbs}};

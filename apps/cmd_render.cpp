@@ -106,8 +106,8 @@ Json optionsJson(const RenderOptions& o) {
   j["threads"] = o.threads;
   j["early_compositing"] = o.earlyCompositing;
   j["early_termination"] = o.earlyTerminationAlpha;
-  j["bricks"] = std::to_string(o.bricksX) + "x" + std::to_string(o.bricksY) + "x" +
-                std::to_string(o.bricksZ);
+  j["bricks"] =
+      std::to_string(o.bricksX) + "x" + std::to_string(o.bricksY) + "x" + std::to_string(o.bricksZ);
   j["step"] = o.stepVoxels;
   j["blend"] = toString(o.blend);
   j["octree_leaf_capacity"] = o.octree.leafCapacity;
@@ -180,7 +180,8 @@ void runRender(const RenderArgs& args) {
   auto render = [&](std::size_t f) {
     startAt[f] = wall.seconds();
     const Stopwatch watch;
-    images[f] = renderer->renderFrame(View(cameras[f], scene.widthPx, scene.heightPx), frameStats[f]);
+    images[f] =
+        renderer->renderFrame(View(cameras[f], scene.widthPx, scene.heightPx), frameStats[f]);
     renderSeconds[f] = watch.seconds();
   };
   auto write = [&](std::size_t f) {
@@ -214,9 +215,9 @@ void runRender(const RenderArgs& args) {
     }
   }
   std::cout << "volflow: wrote " << framePath(output, 0, frames).string()
-            << (frames > 1 ? " ... " + framePath(output, frames - 1, frames).string() : "")
-            << " (" << scene.widthPx << "x" << scene.heightPx << ", " << toString(options.method)
-            << ", " << renderTotal / frames << " s per frame)\n";
+            << (frames > 1 ? " ... " + framePath(output, frames - 1, frames).string() : "") << " ("
+            << scene.widthPx << "x" << scene.heightPx << ", " << toString(options.method) << ", "
+            << renderTotal / frames << " s per frame)\n";
 
   if (args.stats.empty()) return;
   Json j;

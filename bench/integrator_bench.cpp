@@ -33,7 +33,8 @@ std::vector<Segment> segments(bool withinOnePiece) {
     const double sf = start(rng);
     const double sb = std::clamp(sf + (sign(rng) ? 1 : -1) * delta(rng), 0.2, 1.0);
     bool crosses = false;
-    for (double b : breakpoints) crosses = crosses || (std::min(sf, sb) < b && b < std::max(sf, sb));
+    for (double b : breakpoints)
+      crosses = crosses || (std::min(sf, sb) < b && b < std::max(sf, sb));
     if (withinOnePiece && crosses) continue;
     out.push_back({sf, sb, length(rng)});
   }

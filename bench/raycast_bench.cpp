@@ -124,9 +124,11 @@ int main(int argc, char** argv) {
       {"spx2_512/threads:2/bvh_quality:high", 2, 512, 2, IntegratorKind::Exact, BvhQuality::High},
   };
   for (const vf::Point& p : points) {
-    benchmark::RegisterBenchmark(p.name, [&datasets, p](benchmark::State& state) {
-      vf::frameBenchmark(state, datasets, p);
-    })->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+    benchmark::RegisterBenchmark(
+        p.name, [&datasets, p](benchmark::State& state) { vf::frameBenchmark(state, datasets, p); })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime()
+        ->MinTime(1.0);
   }
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();

@@ -6,13 +6,13 @@
 // Run: build/<dir>/bench/zsweep_bench [--benchmark_filter=spx1024] [--benchmark_repetitions=5]
 #include <algorithm>
 #include <array>
-#include <vector>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 #include <glm/geometric.hpp>
@@ -43,8 +43,8 @@ SceneData meshScene(TetMesh mesh) {
   }
   data.mesh = std::move(shared);
   // The scene loader's default: unit distance a tenth of the diagonal.
-  data.transferFunction = TransferFunction::makeDefault(
-      lo, hi, 0.1 * glm::length(data.bounds.hi - data.bounds.lo));
+  data.transferFunction =
+      TransferFunction::makeDefault(lo, hi, 0.1 * glm::length(data.bounds.hi - data.bounds.lo));
   return data;
 }
 
@@ -61,7 +61,8 @@ class Datasets {
  public:
   const SceneData& get(int levels) {
     auto it = data_.find(levels);
-    if (it == data_.end()) it = data_.emplace(levels, meshScene(subdivideMesh(baseMesh(), levels))).first;
+    if (it == data_.end())
+      it = data_.emplace(levels, meshScene(subdivideMesh(baseMesh(), levels))).first;
     return it->second;
   }
 
@@ -154,13 +155,18 @@ int main(int argc, char** argv) {
       {"spx3_1024/threads:2/tiles:16", 3, 1024, 2, 16, vf::IndexKind::Octree},
   };
   for (const Point& p : points) {
-    benchmark::RegisterBenchmark(p.name, [&datasets, p](benchmark::State& state) {
-      vf::frameBenchmark(state, datasets, p.levels, p.size, p.threads, p.tiles, p.index);
-    })->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+    benchmark::RegisterBenchmark(p.name,
+                                 [&datasets, p](benchmark::State& state) {
+                                   vf::frameBenchmark(state, datasets, p.levels, p.size, p.threads,
+                                                      p.tiles, p.index);
+                                 })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime()
+        ->MinTime(1.0);
   }
-  benchmark::RegisterBenchmark("exact_integrator_per_segment", [&datasets](benchmark::State& state) {
-    vf::integratorBenchmark(state, datasets);
-  });
+  benchmark::RegisterBenchmark(
+      "exact_integrator_per_segment",
+      [&datasets](benchmark::State& state) { vf::integratorBenchmark(state, datasets); });
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

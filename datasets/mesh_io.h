@@ -1,6 +1,7 @@
 #pragma once
 // Tetrahedral mesh readers and writers. Readers throw DataError naming the file and the line or
-// byte offset; they never allocate what a header merely claims before checking the file can hold it.
+// byte offset; they never allocate what a header merely claims before checking the file can hold
+// it.
 #include <filesystem>
 #include <string>
 
@@ -9,8 +10,9 @@
 namespace vf {
 
 struct MeshReadOptions {
-  std::string plot3dField = "density";  // density, velocity_magnitude, pressure, energy, momentum_x|y|z
-  std::filesystem::path plot3dQ;        // the q file; empty: derived from the xyz name (xyz -> q)
+  std::string plot3dField =
+      "density";                  // density, velocity_magnitude, pressure, energy, momentum_x|y|z
+  std::filesystem::path plot3dQ;  // the q file; empty: derived from the xyz name (xyz -> q)
 };
 
 TetMesh readOffMesh(const std::filesystem::path& path);

@@ -44,7 +44,8 @@ void validateCamera(const Camera& camera, const char* sourceName) {
   if (!camera.parallelProjection && !(camera.viewAngleDeg > 0.0 && camera.viewAngleDeg < 180.0)) {
     throwAtKey(where, "camera.view_angle", "must be in (0, 180) degrees");
   }
-  if (camera.parallelProjection && !(camera.parallelScale > 0.0 && std::isfinite(camera.parallelScale))) {
+  if (camera.parallelProjection &&
+      !(camera.parallelScale > 0.0 && std::isfinite(camera.parallelScale))) {
     throwAtKey(where, "camera.parallel_scale", "must be positive and finite");
   }
   if (!(camera.nearDepth >= 0.0) || !std::isfinite(camera.nearDepth)) {
@@ -71,7 +72,9 @@ Ray View::rayAt(double xPx, double yPx) const {
   return Ray{eye_, forward_ + offset};
 }
 
-double View::depth(const glm::dvec3& world) const { return glm::dot(world - eye_, forward_); }
+double View::depth(const glm::dvec3& world) const {
+  return glm::dot(world - eye_, forward_);
+}
 
 glm::dvec2 View::project(const glm::dvec3& world) const {
   const glm::dvec3 rel = world - eye_;

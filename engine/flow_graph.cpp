@@ -129,10 +129,12 @@ ThreadLimit::~ThreadLimit() = default;
 int maxConcurrency() {
   const auto allowed = oneapi::tbb::global_control::active_value(
       oneapi::tbb::global_control::max_allowed_parallelism);
-  return std::max(1, std::min(oneapi::tbb::this_task_arena::max_concurrency(),
-                              static_cast<int>(allowed)));
+  return std::max(
+      1, std::min(oneapi::tbb::this_task_arena::max_concurrency(), static_cast<int>(allowed)));
 }
 
-int workerIndex() { return std::max(0, oneapi::tbb::this_task_arena::current_thread_index()); }
+int workerIndex() {
+  return std::max(0, oneapi::tbb::this_task_arena::current_thread_index());
+}
 
 }  // namespace vf

@@ -18,9 +18,9 @@
 namespace vf {
 
 struct StageSpec {
-  std::string name;              // also the phase name in RunStats::seconds
-  std::size_t concurrency = 0;   // 0: unlimited, 1: serial, n: at most n at once
-  bool inOrder = false;          // a sequencer before the stage restores source order
+  std::string name;             // also the phase name in RunStats::seconds
+  std::size_t concurrency = 0;  // 0: unlimited, 1: serial, n: at most n at once
+  bool inOrder = false;         // a sequencer before the stage restores source order
   std::function<void(std::size_t item)> body;
 };
 

@@ -14,8 +14,11 @@ struct Image {
   std::vector<glm::vec4> pixels;
 
   Image() = default;
-  Image(int w, int h) : width(w), height(h), pixels(static_cast<std::size_t>(w) * h, glm::vec4(0)) {}
-  glm::vec4& at(int column, int row) { return pixels[static_cast<std::size_t>(row) * width + column]; }
+  Image(int w, int h)
+      : width(w), height(h), pixels(static_cast<std::size_t>(w) * h, glm::vec4(0)) {}
+  glm::vec4& at(int column, int row) {
+    return pixels[static_cast<std::size_t>(row) * width + column];
+  }
   const glm::vec4& at(int column, int row) const {
     return pixels[static_cast<std::size_t>(row) * width + column];
   }

@@ -6,11 +6,11 @@
 #include <limits>
 #include <vector>
 
-#include <glm/common.hpp>
-#include <glm/vec3.hpp>
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
+#include <glm/common.hpp>
+#include <glm/vec3.hpp>
 
 #include "engine/atomic_file.h"
 #include "engine/error.h"
@@ -132,9 +132,9 @@ Image readImage(const std::filesystem::path& path) {
   }
   in->close();
   // Gray, gray + alpha, RGB, RGBA (extra channels ignored).
-  const int alphaChannel = spec.alpha_channel >= 0 ? spec.alpha_channel
+  const int alphaChannel = spec.alpha_channel >= 0            ? spec.alpha_channel
                            : (channels == 2 || channels >= 4) ? channels - 1
-                                                               : -1;
+                                                              : -1;
   Image image(spec.width, spec.height);
   for (std::size_t i = 0; i < pixelCount; ++i) {
     const float* p = &raw[i * channels];
@@ -172,7 +172,8 @@ ImageComparison compareImages(const Image& a, const Image& b, double tolerance,
   for (int c = 0; c < 4; ++c) {
     roi.chbegin = c;
     roi.chend = c + 1;
-    result.channel[c] = toError(OIIO::ImageBufAlgo::compare(bufA, bufB, threshold, threshold, roi, 1));
+    result.channel[c] =
+        toError(OIIO::ImageBufAlgo::compare(bufA, bufB, threshold, threshold, roi, 1));
   }
   return result;
 }

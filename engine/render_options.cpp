@@ -19,10 +19,11 @@ long long parseInt(std::string_view text, const std::string& where, std::string_
   long long v = 0;
   const auto* end = text.data() + text.size();
   auto [ptr, ec] = std::from_chars(text.data(), end, v);
-  if (ec != std::errc() || ptr != end) bad(where, key, "'" + std::string(text) + "' is not an integer");
+  if (ec != std::errc() || ptr != end)
+    bad(where, key, "'" + std::string(text) + "' is not an integer");
   if (v < lo || v > hi) {
-    bad(where, key, std::to_string(v) + " is outside [" + std::to_string(lo) + ", " +
-                        std::to_string(hi) + "]");
+    bad(where, key,
+        std::to_string(v) + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   }
   return v;
 }
@@ -36,7 +37,8 @@ double parseDouble(std::string_view text, const std::string& where, std::string_
   } catch (...) {
     used = 0;
   }
-  if (used != s.size() || s.empty() || !std::isfinite(v)) bad(where, key, "'" + s + "' is not a finite number");
+  if (used != s.size() || s.empty() || !std::isfinite(v))
+    bad(where, key, "'" + s + "' is not a finite number");
   return v;
 }
 
@@ -53,14 +55,16 @@ std::vector<int> parseGrid(std::string_view text, int parts, const std::string& 
   std::size_t start = 0;
   while (start <= text.size()) {
     const std::size_t x = text.find('x', start);
-    const std::string_view part = text.substr(start, x == std::string_view::npos ? text.npos : x - start);
+    const std::string_view part =
+        text.substr(start, x == std::string_view::npos ? text.npos : x - start);
     out.push_back(static_cast<int>(parseInt(part, where, key, 1, 4096)));
     if (x == std::string_view::npos) break;
     start = x + 1;
   }
   if (static_cast<int>(out.size()) != parts) {
-    bad(where, key, "'" + std::string(text) + "' must have " + std::to_string(parts) +
-                        " parts like " + (parts == 2 ? "16x16" : "2x2x2"));
+    bad(where, key,
+        "'" + std::string(text) + "' must have " + std::to_string(parts) + " parts like " +
+            (parts == 2 ? "16x16" : "2x2x2"));
   }
   return out;
 }
@@ -121,7 +125,8 @@ void setRenderOption(RenderOptions& o, std::string_view key, std::string_view va
     o.bricksZ = g[2];
   } else if (key == "step") {
     o.stepVoxels = parseDouble(value, where, key);
-    if (!(o.stepVoxels >= 1e-3 && o.stepVoxels <= 100.0)) bad(where, key, "must be in [0.001, 100] voxels");
+    if (!(o.stepVoxels >= 1e-3 && o.stepVoxels <= 100.0))
+      bad(where, key, "must be in [0.001, 100] voxels");
   } else if (key == "blend") {
     o.blend = parseEnum<BlendSchedule>(
         value, {{"pipeline", BlendSchedule::Pipeline}, {"tree", BlendSchedule::Tree}}, where, key);
@@ -147,27 +152,38 @@ void setRenderOption(RenderOptions& o, std::string_view key, std::string_view va
 
 const char* toString(MethodKind kind) {
   switch (kind) {
-    case MethodKind::ZSweep: return "zsweep";
-    case MethodKind::Reference: return "reference";
-    case MethodKind::Raycast: return "raycast";
-    case MethodKind::Bricks: return "bricks";
+    case MethodKind::ZSweep:
+      return "zsweep";
+    case MethodKind::Reference:
+      return "reference";
+    case MethodKind::Raycast:
+      return "raycast";
+    case MethodKind::Bricks:
+      return "bricks";
   }
   return "?";
 }
 const char* toString(IndexKind kind) {
   switch (kind) {
-    case IndexKind::Octree: return "octree";
-    case IndexKind::Bvh: return "bvh";
-    case IndexKind::None: return "none";
+    case IndexKind::Octree:
+      return "octree";
+    case IndexKind::Bvh:
+      return "bvh";
+    case IndexKind::None:
+      return "none";
   }
   return "?";
 }
 const char* toString(IntegratorKind kind) {
   switch (kind) {
-    case IntegratorKind::Exact: return "exact";
-    case IntegratorKind::Partial: return "partial";
-    case IntegratorKind::Preintegrated: return "preintegrated";
-    case IntegratorKind::Midpoint: return "midpoint";
+    case IntegratorKind::Exact:
+      return "exact";
+    case IntegratorKind::Partial:
+      return "partial";
+    case IntegratorKind::Preintegrated:
+      return "preintegrated";
+    case IntegratorKind::Midpoint:
+      return "midpoint";
   }
   return "?";
 }

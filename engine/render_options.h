@@ -13,8 +13,8 @@ enum class BvhQuality { Low, Medium, High };
 
 struct IntegratorOptions {
   IntegratorKind kind = IntegratorKind::Exact;
-  int partialTableSize = 256;          // Psi table entries per axis (partial)
-  int preintegratedTableSize = 128;    // entries per axis of the 3-D table (preintegrated)
+  int partialTableSize = 256;        // Psi table entries per axis (partial)
+  int preintegratedTableSize = 128;  // entries per axis of the 3-D table (preintegrated)
 };
 
 struct OctreeOptions {
@@ -28,16 +28,16 @@ struct RenderOptions {
   IntegratorOptions integrator;
   OctreeOptions octree;
   BvhQuality bvhQuality = BvhQuality::Medium;
-  int tilesX = 16;           // tile grid (ZSWEEP, raycast)
+  int tilesX = 16;  // tile grid (ZSWEEP, raycast)
   int tilesY = 16;
-  int tileSizePx = 0;        // when > 0, overrides the grid: square tiles of this size
-  int threads = 0;           // 0: all cores
+  int tileSizePx = 0;  // when > 0, overrides the grid: square tiles of this size
+  int threads = 0;     // 0: all cores
   bool earlyCompositing = true;
   double earlyTerminationAlpha = 1.0;  // raycast stops a ray at this accumulated alpha
   int bricksX = 2, bricksY = 2, bricksZ = 2;
-  double stepVoxels = 1.0;   // volume sample step in voxels
+  double stepVoxels = 1.0;  // volume sample step in voxels
   BlendSchedule blend = BlendSchedule::Pipeline;
-  bool brickHalo = true;     // debug switch for the stability tests
+  bool brickHalo = true;  // debug switch for the stability tests
 };
 
 // Set one option from its textual key and value (scene "render" keys and CLI flags share these

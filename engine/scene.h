@@ -12,12 +12,12 @@
 namespace vf {
 
 struct Scene {
-  std::string sourceName;              // the scene file, or "<built-in>"
-  std::filesystem::path meshPath;      // resolved against the scene file's folder
-  std::filesystem::path volumePath;    // exactly one of meshPath / volumePath is set
-  std::string field;                   // empty: the first field
+  std::string sourceName;                            // the scene file, or "<built-in>"
+  std::filesystem::path meshPath;                    // resolved against the scene file's folder
+  std::filesystem::path volumePath;                  // exactly one of meshPath / volumePath is set
+  std::string field;                                 // empty: the first field
   std::optional<TransferFunction> transferFunction;  // missing: a default over the data range
-  std::optional<Camera> camera;        // missing: frame the data
+  std::optional<Camera> camera;                      // missing: frame the data
   int widthPx = 512;
   int heightPx = 512;
   RenderOptions render;

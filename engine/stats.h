@@ -9,10 +9,10 @@
 namespace vf {
 
 struct RunStats {
-  std::map<std::string, double> seconds;    // per phase, e.g. "face_setup", "sweep"
-  std::map<std::string, int64_t> counts;    // e.g. "faces_projected", "intersections"
-  std::map<std::string, double> values;     // derived figures, e.g. "tets_per_second"
-  std::vector<double> threadBusySeconds;    // per worker thread
+  std::map<std::string, double> seconds;  // per phase, e.g. "face_setup", "sweep"
+  std::map<std::string, int64_t> counts;  // e.g. "faces_projected", "intersections"
+  std::map<std::string, double> values;   // derived figures, e.g. "tets_per_second"
+  std::vector<double> threadBusySeconds;  // per worker thread
   // Cost of each work item (tile or brick) in item order, summed over its stages; empty unless
   // the method records it (GraphOptions::recordItemSeconds). The bench simulates scheduling on it.
   std::vector<double> workItemSeconds;

@@ -82,9 +82,8 @@ TransferFunction TransferFunction::makeDefault(double lo, double hi, double unit
   if (!(hi > lo)) hi = lo + 1.0;
   const double mid = 0.5 * (lo + hi);
   // A cool-to-warm diverging map with an opacity ramp: low values faint, high values dense.
-  std::vector<ColorNode> color = {{lo, {0.23, 0.30, 0.75}},
-                                  {mid, {0.87, 0.87, 0.87}},
-                                  {hi, {0.71, 0.02, 0.15}}};
+  std::vector<ColorNode> color = {
+      {lo, {0.23, 0.30, 0.75}}, {mid, {0.87, 0.87, 0.87}}, {hi, {0.71, 0.02, 0.15}}};
   std::vector<OpacityNode> opacity = {{lo, 0.05}, {mid, 0.4}, {hi, 1.0}};
   return TransferFunction(std::move(color), std::move(opacity), unitDistance, "<default>");
 }

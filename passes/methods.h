@@ -8,8 +8,8 @@ namespace vf {
 
 std::unique_ptr<Renderer> makeZSweepRenderer(const SceneData& data, const RenderOptions& options,
                                              RunStats& setupStats);
-std::unique_ptr<Renderer> makeReferenceRenderer(const SceneData& data,
-                                                const RenderOptions& options, RunStats& setupStats);
+std::unique_ptr<Renderer> makeReferenceRenderer(const SceneData& data, const RenderOptions& options,
+                                                RunStats& setupStats);
 std::unique_ptr<Renderer> makeRaycastRenderer(const SceneData& data, const RenderOptions& options,
                                               RunStats& setupStats);
 // The exact reference for volumes (passes/reference/volume_reference.cpp); makeReferenceRenderer

@@ -9,10 +9,12 @@ std::unique_ptr<Renderer> makeRenderer(const SceneData& data, const RenderOption
   const bool isMesh = data.mesh != nullptr;
   switch (options.method) {
     case MethodKind::ZSweep:
-      if (!isMesh) throw UsageError("method 'zsweep' renders tetrahedral meshes; use 'bricks' for volumes");
+      if (!isMesh)
+        throw UsageError("method 'zsweep' renders tetrahedral meshes; use 'bricks' for volumes");
       return makeZSweepRenderer(data, options, setupStats);
     case MethodKind::Raycast:
-      if (!isMesh) throw UsageError("method 'raycast' renders tetrahedral meshes; use 'bricks' for volumes");
+      if (!isMesh)
+        throw UsageError("method 'raycast' renders tetrahedral meshes; use 'bricks' for volumes");
       return makeRaycastRenderer(data, options, setupStats);
     case MethodKind::Reference:
       return makeReferenceRenderer(data, options, setupStats);

@@ -6,9 +6,12 @@ namespace vf {
 std::unique_ptr<SpatialIndex> makeSpatialIndex(const TetMesh& mesh, const MeshTopology& topology,
                                                const RenderOptions& options) {
   switch (options.index) {
-    case IndexKind::Octree: return makeOctreeIndex(mesh, topology, options.octree);
-    case IndexKind::Bvh: return makeBvhIndex(mesh, topology, options.bvhQuality);
-    case IndexKind::None: return makeBruteForceIndex(mesh, topology);
+    case IndexKind::Octree:
+      return makeOctreeIndex(mesh, topology, options.octree);
+    case IndexKind::Bvh:
+      return makeBvhIndex(mesh, topology, options.bvhQuality);
+    case IndexKind::None:
+      return makeBruteForceIndex(mesh, topology);
   }
   return makeBruteForceIndex(mesh, topology);
 }

@@ -3,9 +3,9 @@
 // into the tile's screen rectangle.
 //
 // Every node splits into all eight children, empty ones included, so the leaves cover the root box
-// (the vertices' bounds): any point of any face lies in some leaf box, and that leaf lists the face.
-// A face reaching a tile does so through a point whose leaf projects into the tile, which makes the
-// query a superset of the faces touching the tile.
+// (the vertices' bounds): any point of any face lies in some leaf box, and that leaf lists the
+// face. A face reaching a tile does so through a point whose leaf projects into the tile, which
+// makes the query a superset of the faces touching the tile.
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -13,9 +13,9 @@
 #include <limits>
 #include <numeric>
 
-#include <glm/common.hpp>
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
+#include <glm/common.hpp>
 
 #include "engine/flow_graph.h"
 #include "engine/index/indexes.h"
@@ -40,8 +40,8 @@ struct Box {
 };
 
 bool meets(const Box& a, const glm::vec3& lo, const glm::vec3& hi) {
-  return a.lo.x <= hi.x && lo.x <= a.hi.x && a.lo.y <= hi.y && lo.y <= a.hi.y &&
-         a.lo.z <= hi.z && lo.z <= a.hi.z;
+  return a.lo.x <= hi.x && lo.x <= a.hi.x && a.lo.y <= hi.y && lo.y <= a.hi.y && a.lo.z <= hi.z &&
+         lo.z <= a.hi.z;
 }
 
 class OctreeIndex final : public SpatialIndex {
@@ -99,9 +99,9 @@ class OctreeIndex final : public SpatialIndex {
     s.depth = depth_;
     s.nodes = nodes_.size();
     s.leaves = leafOffsets_.empty() ? 0 : leafOffsets_.size() - 1;
-    s.facesPerLeaf = s.leaves == 0 ? 0.0
-                                   : static_cast<double>(leafFaces_.size()) /
-                                         static_cast<double>(s.leaves);
+    s.facesPerLeaf = s.leaves == 0
+                         ? 0.0
+                         : static_cast<double>(leafFaces_.size()) / static_cast<double>(s.leaves);
     return s;
   }
 

@@ -7,8 +7,8 @@
 namespace vf::detail {
 namespace {
 
-constexpr double kSqrtPiOver2 = 0.886226925452758014;      // sqrt(pi) / 2
-constexpr double kInvSqrtPi = 0.564189583547756287;        // 1 / sqrt(pi)
+constexpr double kSqrtPiOver2 = 0.886226925452758014;  // sqrt(pi) / 2
+constexpr double kInvSqrtPi = 0.564189583547756287;    // 1 / sqrt(pi)
 // Optical depths beyond this are opaque to double precision; clamping keeps every product finite.
 constexpr double kMaxDepth = 1e150;
 // Below this total depth Psi is a short series (relative error <= T^4 / 40 < 3e-14).
@@ -69,10 +69,9 @@ double psiPolynomial(double total, double c) {
 
 // exp(-((2i + 1) h)^2) for h = 1/4: the sampling weights of Rybicki's method.
 constexpr std::array<double, 13> kRybickiWeights = {
-    0.93941306281347581,    0.56978282473092301,     0.20961138715109781,
-    0.04677062238395898,    0.006329715427485747,    0.00051957468215483844,
-    2.586810022265412e-05,  7.811489408304491e-07,   1.4307241918567688e-08,
-    1.5893910094516368e-10, 1.0709232382508077e-12,  4.3766185028708502e-15,
+    0.93941306281347581,    0.56978282473092301,    0.20961138715109781,    0.04677062238395898,
+    0.006329715427485747,   0.00051957468215483844, 2.586810022265412e-05,  7.811489408304491e-07,
+    1.4307241918567688e-08, 1.5893910094516368e-10, 1.0709232382508077e-12, 4.3766185028708502e-15,
     1.0848552640429378e-17};
 
 }  // namespace
@@ -164,7 +163,8 @@ PsiTerms psiTerms(double a, double b) {
     // Psi = int e^{-T x} (1 + c x (1 - x)) dx + O(c^2): the constant-extinction value plus the
     // first-order correction c (M1 - M2) with the moments M_n = int x^n e^{-T x} dx.
     const double m1 = (1.0 - r.zeta * (1.0 + total)) / (total * total);
-    const double m2 = (2.0 - r.zeta * (total * total + 2.0 * total + 2.0)) / (total * total * total);
+    const double m2 =
+        (2.0 - r.zeta * (total * total + 2.0 * total + 2.0)) / (total * total * total);
     psi = r.alpha / total + c * (m1 - m2);
   } else if (c > 0.0) {
     // Increasing extinction: completing the square gives erfc differences,

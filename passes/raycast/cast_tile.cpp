@@ -88,8 +88,8 @@ void castTile(const RaycastScene& scene, const View& view, PixelRect tile, doubl
         scratch.hits.clear();
         for (const FaceHit& h : faceHits) {
           const FaceRecord& face = faceRecords[h.face];
-          const double scalar = (1.0 - h.u - h.v) * face.scalars[0] + h.u * face.scalars[1] +
-                                h.v * face.scalars[2];
+          const double scalar =
+              (1.0 - h.u - h.v) * face.scalars[0] + h.u * face.scalars[1] + h.v * face.scalars[2];
           scratch.hits.push_back(HitPoint{pixel.tStart + h.t, scalar, face.cells});
         }
         buildCellSpans(scratch.hits, scratch.spanIndex, scratch.spans);

@@ -31,8 +31,8 @@ struct RaycastScene {
   std::shared_ptr<const MeshTopology> topology;
   const float* scalars = nullptr;  // per vertex, points into *mesh
   std::vector<FaceRecord> faceRecords;
-  Bounds3 bounds;                  // of the mesh vertices
-  double extent = 0.0;             // bounds diagonal, the scale of every tolerance
+  Bounds3 bounds;       // of the mesh vertices
+  double extent = 0.0;  // bounds diagonal, the scale of every tolerance
   EmbreeDevice device;
   std::unique_ptr<EmbreeFaceScene> faces;
   std::unique_ptr<Integrator> integrator;

@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <mutex>
 
+#include <oneapi/tbb/parallel_for.h>
 #include <glm/geometric.hpp>
 #include <glm/vector_relational.hpp>
-#include <oneapi/tbb/parallel_for.h>
 
 #include "passes/reference/reference_passes.h"
 

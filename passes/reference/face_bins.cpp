@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <oneapi/tbb/parallel_for.h>
 #include <glm/common.hpp>
 #include <glm/vec2.hpp>
-#include <oneapi/tbb/parallel_for.h>
 
 #include "passes/reference/reference_passes.h"
 

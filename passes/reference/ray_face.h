@@ -1,7 +1,7 @@
 #pragma once
-// Watertight ray-triangle intersection in double precision (Woop, Benthin and Wald 2013, "Watertight
-// Ray/Triangle Intersection"), with every edge function computed from its two vertices in
-// ascending id order. A shared edge therefore has bit-identical edge functions (up to sign) in
+// Watertight ray-triangle intersection in double precision (Woop, Benthin and Wald 2013,
+// "Watertight Ray/Triangle Intersection"), with every edge function computed from its two vertices
+// in ascending id order. A shared edge therefore has bit-identical edge functions (up to sign) in
 // every face that contains it, so a ray crossing the edge hits exactly one side, or, when the
 // edge function is exactly zero, every face around it; a ray through a vertex hits every
 // (not edge-on) face around the vertex. Those ties are then grouped by depth (trace_rays.cpp).

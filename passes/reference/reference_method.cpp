@@ -3,9 +3,9 @@
 // and traces every pixel, bins in parallel over oneTBB workers.
 #include <algorithm>
 
-#include <glm/geometric.hpp>
 #include <oneapi/tbb/blocked_range2d.h>
 #include <oneapi/tbb/parallel_for.h>
+#include <glm/geometric.hpp>
 
 #include "engine/error.h"
 #include "engine/flow_graph.h"
@@ -73,23 +73,22 @@ class ReferenceRenderer final : public Renderer {
     const glm::dvec3 centre = 0.5 * (mesh_.boundsLo + mesh_.boundsHi);
     const double scale =
         glm::length(mesh_.boundsHi - mesh_.boundsLo) + glm::length(view.eye() - centre);
-    const detail::TraceContext context{&mesh_,          &view, &bins, &eye, integrator_.get(),
-                                       kTieFraction * scale};
+    const detail::TraceContext context{
+        &mesh_, &view, &bins, &eye, integrator_.get(), kTieFraction * scale};
     PerThread<detail::TraceScratch> scratch;
     watch = Stopwatch();
-    oneapi::tbb::parallel_for(
-        oneapi::tbb::blocked_range2d<int>(0, bins.binsY, 1, 0, bins.binsX, 1),
-        [&](const oneapi::tbb::blocked_range2d<int>& r) {
-          detail::TraceScratch& local = scratch.local();
-          if (local.worker < 0) local.worker = workerIndex();
-          const Stopwatch busy;
-          for (int by = r.rows().begin(); by != r.rows().end(); ++by) {
-            for (int bx = r.cols().begin(); bx != r.cols().end(); ++bx) {
-              detail::traceBin(context, bx, by, local, image);
-            }
-          }
-          local.busySeconds += busy.seconds();
-        });
+    oneapi::tbb::parallel_for(oneapi::tbb::blocked_range2d<int>(0, bins.binsY, 1, 0, bins.binsX, 1),
+                              [&](const oneapi::tbb::blocked_range2d<int>& r) {
+                                detail::TraceScratch& local = scratch.local();
+                                if (local.worker < 0) local.worker = workerIndex();
+                                const Stopwatch busy;
+                                for (int by = r.rows().begin(); by != r.rows().end(); ++by) {
+                                  for (int bx = r.cols().begin(); bx != r.cols().end(); ++bx) {
+                                    detail::traceBin(context, bx, by, local, image);
+                                  }
+                                }
+                                local.busySeconds += busy.seconds();
+                              });
     stats.add("trace", watch.seconds());
     scratch.forEach([&](detail::TraceScratch& local) {
       stats.count("intersections", local.intersections);

@@ -108,8 +108,7 @@ void traceBin(const TraceContext& context, int binX, int binY, TraceScratch& scr
         return a.t < b.t || (a.t == b.t && a.face < b.face);
       });
 
-      PixelIntegrator pixel{*context.integrator, view.nearDepth(),
-                            glm::length(ray.direction)};
+      PixelIntegrator pixel{*context.integrator, view.nearDepth(), glm::length(ray.direction)};
       const int count = static_cast<int>(hits.size());
       // Groups are maximal runs whose consecutive depths differ by at most the tie tolerance:
       // faces through one edge or vertex, which rounding spreads over a few ulp.

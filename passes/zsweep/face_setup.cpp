@@ -6,10 +6,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include <glm/geometric.hpp>
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/parallel_reduce.h>
+#include <glm/geometric.hpp>
 
 #include "engine/large_array.h"
 #include "passes/zsweep/zsweep_types.h"
@@ -382,8 +382,8 @@ class Setup {
     if (poly.count < 3) return;
     int orientation = 0;
     for (int k = 2; k < poly.count && orientation == 0; ++k) {
-      orientation = orientSign(poly.x[0], poly.y[0], poly.x[k - 1], poly.y[k - 1], poly.x[k],
-                               poly.y[k]);
+      orientation =
+          orientSign(poly.x[0], poly.y[0], poly.x[k - 1], poly.y[k - 1], poly.x[k], poly.y[k]);
     }
     if (orientation == 0) return;  // seen edge-on: zero projected area, covers no pixel
     double minX = poly.x[0], maxX = poly.x[0], minY = poly.y[0], maxY = poly.y[0];
@@ -486,6 +486,8 @@ int exactOrientSign(double ax, double ay, double bx, double by, double cx, doubl
   return e[n - 1] > 0 ? 1 : -1;
 }
 
-void runFaceSetup(const FaceSetupInput& input, FrameSetup& out) { Setup(input, out).run(); }
+void runFaceSetup(const FaceSetupInput& input, FrameSetup& out) {
+  Setup(input, out).run();
+}
 
 }  // namespace vf::detail

@@ -304,9 +304,8 @@ class TileSweep {
       --s_.live;
       const int32_t nextCell = cellBeyond(e, list.cell);
       if (list.cell >= 0) {
-        const double length =
-            (static_cast<double>(e.depth) - static_cast<double>(list.lastDepth)) *
-            s_.lengthPerDepth[pixel];
+        const double length = (static_cast<double>(e.depth) - static_cast<double>(list.lastDepth)) *
+                              s_.lengthPerDepth[pixel];
         // Once opaque, nothing behind changes the pixel (the update would add exact zeros).
         if (length > 0.0 && acc.a < 1.0f) {
           const glm::dvec4 c = ctx_.integrator.integrate(list.lastScalar, e.scalar, length);
@@ -460,9 +459,8 @@ class TileSweep {
 
 }  // namespace
 
-void sweepTile(const TileContext& context, const TileRect& tile,
-               std::span<const SweepItem> order, SweepScratch& scratch, SweepCounters& counters,
-               std::span<glm::vec4> out) {
+void sweepTile(const TileContext& context, const TileRect& tile, std::span<const SweepItem> order,
+               SweepScratch& scratch, SweepCounters& counters, std::span<glm::vec4> out) {
   TileSweep(context, tile, scratch, counters, out).run(order);
 }
 

@@ -31,8 +31,10 @@ std::vector<TileRect> makeTiles(int widthPx, int heightPx, const RenderOptions& 
   } else {
     const int nx = std::clamp(options.tilesX, 1, widthPx);
     const int ny = std::clamp(options.tilesY, 1, heightPx);
-    for (int k = 0; k <= nx; ++k) xs.push_back(static_cast<int>(static_cast<long long>(k) * widthPx / nx));
-    for (int k = 0; k <= ny; ++k) ys.push_back(static_cast<int>(static_cast<long long>(k) * heightPx / ny));
+    for (int k = 0; k <= nx; ++k)
+      xs.push_back(static_cast<int>(static_cast<long long>(k) * widthPx / nx));
+    for (int k = 0; k <= ny; ++k)
+      ys.push_back(static_cast<int>(static_cast<long long>(k) * heightPx / ny));
   }
   std::vector<TileRect> tiles;
   for (std::size_t ty = 0; ty + 1 < ys.size(); ++ty) {
@@ -122,8 +124,8 @@ class ZSweepRenderer final : public Renderer {
     image.height = view.heightPx();
     resizeLarge(image.pixels, static_cast<std::size_t>(image.width) * image.height);
 
-    const detail::TileContext context{setup,      *data_.topology, view,
-                                      *index_,    *integrator_,    options_.earlyCompositing};
+    const detail::TileContext context{setup,   *data_.topology, view,
+                                      *index_, *integrator_,    options_.earlyCompositing};
     std::vector<StageSpec> stages;
     stages.push_back({"query", 0, false, [&](std::size_t t) {
                         detail::queryTile(context, tiles[t], scratch_.local(), counters.local(),
@@ -215,7 +217,8 @@ class ZSweepRenderer final : public Renderer {
   static std::size_t frameSetupBytes(const detail::FrameSetup& s) {
     return s.screenX.size() * sizeof(double) * 3 + s.vertexKey.size() * sizeof(uint64_t) +
            s.rects.size() * (sizeof(ScreenRect) + sizeof(detail::FaceRaster) + sizeof(uint64_t)) +
-           s.polygons.size() * sizeof(detail::ScreenPolygon) + s.pseudoCell.size() * sizeof(int32_t);
+           s.polygons.size() * sizeof(detail::ScreenPolygon) +
+           s.pseudoCell.size() * sizeof(int32_t);
   }
 
   SceneData data_;

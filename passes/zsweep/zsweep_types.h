@@ -59,7 +59,9 @@ struct FaceRaster {
 
 // The pixel centre nearest the middle of a face's pixel bounds: the origin of its interpolation,
 // so that the float terms stay small over the pixels it covers.
-inline float anchorOf(float lo, float hi) { return std::floor(0.5f * (lo + hi)) + 0.5f; }
+inline float anchorOf(float lo, float hi) {
+  return std::floor(0.5f * (lo + hi)) + 0.5f;
+}
 
 // Output of face setup: read-only for every tile of the frame.
 struct FrameSetup {
@@ -73,11 +75,11 @@ struct FrameSetup {
   std::vector<uint64_t> vertexKey;       // per vertex
 
   // Per face id (real faces first, then pseudo-faces).
-  std::vector<ScreenRect> rects;         // pixel index ranges, empty when culled
+  std::vector<ScreenRect> rects;  // pixel index ranges, empty when culled
   std::vector<FaceRaster> rasters;
-  std::vector<uint64_t> sweepKey;        // key of the face's nearest vertex (pseudo-faces: 0)
+  std::vector<uint64_t> sweepKey;  // key of the face's nearest vertex (pseudo-faces: 0)
   std::vector<ScreenPolygon> polygons;
-  std::vector<int32_t> pseudoCell;       // the cell of each pseudo-face
+  std::vector<int32_t> pseudoCell;  // the cell of each pseudo-face
 
   std::size_t totalFaces() const { return rects.size(); }
   std::span<const ScreenRect> realFaceRects() const {
@@ -130,13 +132,13 @@ struct OverflowEntry {
 // entry after every inline one. The accumulated colour lives in the tile's output buffer.
 inline constexpr int kInlineEntries = 8;
 struct alignas(64) PixelList {
-  int32_t cell;          // the cell the ray is in after the last consumed entry, -1 outside
-  float lastDepth;       // depth and scalar of the last consumed entry
+  int32_t cell;     // the cell the ray is in after the last consumed entry, -1 outside
+  float lastDepth;  // depth and scalar of the last consumed entry
   float lastScalar;
   int32_t overflowHead;  // -1 when none
   int32_t overflowTail;
-  uint16_t count;        // inline entries in use; kInlineEntries whenever overflow is in use
-  uint16_t touched;      // listed in the touched pixels since the last flush
+  uint16_t count;    // inline entries in use; kInlineEntries whenever overflow is in use
+  uint16_t touched;  // listed in the touched pixels since the last flush
   PixelEntry inlineEntries[kInlineEntries];
 };
 static_assert(sizeof(PixelList) == 128);
@@ -184,9 +186,8 @@ void queryTile(const TileContext& context, const TileRect& tile, SweepScratch& s
                SweepCounters& counters, std::vector<SweepItem>& order);
 
 // The sequential ZSWEEP on one tile; writes the tile's premultiplied RGBA, row by row, to out.
-void sweepTile(const TileContext& context, const TileRect& tile,
-               std::span<const SweepItem> order, SweepScratch& scratch, SweepCounters& counters,
-               std::span<glm::vec4> out);
+void sweepTile(const TileContext& context, const TileRect& tile, std::span<const SweepItem> order,
+               SweepScratch& scratch, SweepCounters& counters, std::span<glm::vec4> out);
 
 // Copies a tile's pixels into the frame.
 void writeTile(const TileRect& tile, std::span<const glm::vec4> pixels, Image& image);

@@ -240,7 +240,8 @@ TEST_P(BricksKernels, EverySampleIsTakenExactlyOnce) {
     for (int y = 0; y < 20; ++y) {
       for (int x = 0; x < 24; ++x) {
         detail::RayLattice r;
-        if (detail::rayLattice(grid, view, 0.7 * data.volume->spacing.x, x, y, r)) lattice += r.count;
+        if (detail::rayLattice(grid, view, 0.7 * data.volume->spacing.x, x, y, r))
+          lattice += r.count;
       }
     }
     EXPECT_GT(lattice, 0) << name;

@@ -16,7 +16,9 @@ namespace {
 
 using test::runVolflow;
 
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+std::string quoted(const std::filesystem::path& p) {
+  return "'" + p.string() + "'";
+}
 
 std::string readText(const std::filesystem::path& p) {
   std::ifstream in(p);
@@ -118,10 +120,12 @@ TEST(CliRender, BadScenesExitOneNamingTheKeyAndWriteNothing) {
        R"("transfer_function": {"color": [[0, 1, 1, 1]], "opacity": [[0, 1]], "unit_distance": 0})",
        "transfer_function.unit_distance"},
       {"eye_on_focus",
-       tf + R"(, "camera": {"position": [1, 2, 3], "focal_point": [1, 2, 3], "view_up": [0, 1, 0]})",
+       tf +
+           R"(, "camera": {"position": [1, 2, 3], "focal_point": [1, 2, 3], "view_up": [0, 1, 0]})",
        "camera.focal_point"},
       {"up_parallel",
-       tf + R"(, "camera": {"position": [0, 0, 5], "focal_point": [0, 0, 0], "view_up": [0, 0, 2]})",
+       tf +
+           R"(, "camera": {"position": [0, 0, 5], "focal_point": [0, 0, 0], "view_up": [0, 0, 2]})",
        "camera.view_up"},
       {"zero_width", tf + ", " + cam + R"(, "image": {"width": 0, "height": 64})", "image.width"},
       {"giant_height", tf + ", " + cam + R"(, "image": {"width": 64, "height": 1000000})",

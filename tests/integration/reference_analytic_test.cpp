@@ -39,7 +39,8 @@ TetMesh merge(const TetMesh& a, const TetMesh& b) {
   out.positions.insert(out.positions.end(), b.positions.begin(), b.positions.end());
   out.fields[0].values.insert(out.fields[0].values.end(), b.fields[0].values.begin(),
                               b.fields[0].values.end());
-  for (Tet t : b.tets) out.tets.push_back({t[0] + offset, t[1] + offset, t[2] + offset, t[3] + offset});
+  for (Tet t : b.tets)
+    out.tets.push_back({t[0] + offset, t[1] + offset, t[2] + offset, t[3] + offset});
   return out;
 }
 
@@ -107,8 +108,8 @@ TEST_P(ConstantBox, EveryCoveredPixelSeesOneMinusExpOfDepth) {
   for (int y = 0; y < 64; ++y) {
     for (int x = 0; x < 64; ++x) {
       const Ray ray = view.pixelRay(x, y);
-      const bool inside = ray.origin.x > lo.x && ray.origin.x < hi.x && ray.origin.y > lo.y &&
-                          ray.origin.y < hi.y;
+      const bool inside =
+          ray.origin.x > lo.x && ray.origin.x < hi.x && ray.origin.y > lo.y && ray.origin.y < hi.y;
       covered += inside ? 1 : 0;
       expectPixel(image, x, y,
                   inside ? constantSegment(kColor, opacity / unitDistance, 1.0) : glm::dvec4(0.0),
@@ -152,8 +153,8 @@ TEST_P(ConstantBox, GapBetweenTwoBoxesContributesNothing) {
                                    0.5, glm::dvec3(0.0));
   const double opacity = 1.2, unitDistance = 1.0;
   const Camera camera = alongMinusZ({0, 0, 0}, 0.75);
-  const Image image = renderReference(merge(front, back), constantTf(opacity, unitDistance),
-                                      camera, 32, 32);
+  const Image image =
+      renderReference(merge(front, back), constantTf(opacity, unitDistance), camera, 32, 32);
   const View view(camera, 32, 32);
   for (int y = 0; y < 32; ++y) {
     for (int x = 0; x < 32; ++x) {
@@ -213,8 +214,8 @@ TEST_P(ConstantBox, NearDepthClipsAndNothingBehindTheCameraCounts) {
       for (int x = 0; x < 32; ++x) {
         const Ray ray = view.pixelRay(x, y);
         const bool covered = std::abs(ray.origin.x) < 0.5 && std::abs(ray.origin.y) < 0.5;
-        expectPixel(image, x, y,
-                    covered ? constantSegment(kColor, opacity, 0.6) : glm::dvec4(0.0), "clipped");
+        expectPixel(image, x, y, covered ? constantSegment(kColor, opacity, 0.6) : glm::dvec4(0.0),
+                    "clipped");
       }
     }
   }

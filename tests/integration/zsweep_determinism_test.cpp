@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include "datasets/generators.h"
 #include "engine/flow_graph.h"
@@ -92,8 +92,8 @@ TEST(ZSweepDeterminism, PerspectiveView) {
   const SceneData data = spxStyleScene();
   Camera camera = frameBounds(data.bounds);
   const glm::dvec3 centre = 0.5 * (data.bounds.lo + data.bounds.hi);
-  camera.position = centre + glm::length(camera.position - centre) *
-                                 glm::normalize(glm::dvec3(0.5, 0.45, 0.74));
+  camera.position =
+      centre + glm::length(camera.position - centre) * glm::normalize(glm::dvec3(0.5, 0.45, 0.74));
   expectAllVariantsIdentical(data, View(camera, 96, 96));
 }
 

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
@@ -120,7 +120,8 @@ BoxCheck expectConstantBox(const Image& image, const View& view, glm::dvec3 lo, 
       const glm::vec4 expected(glm::dvec3(kBoxColor * alpha), alpha);
       const glm::vec4 got = image.at(i, j);
       bool ok = true;
-      for (int c = 0; c < 4; ++c) ok = ok && std::fabs(got[c] - expected[c]) <= kClosedFormTolerance;
+      for (int c = 0; c < 4; ++c)
+        ok = ok && std::fabs(got[c] - expected[c]) <= kClosedFormTolerance;
       EXPECT_TRUE(ok) << "pixel (" << i << ", " << j << "): got (" << got.r << ", " << got.g << ", "
                       << got.b << ", " << got.a << "), expected alpha " << alpha << ", L = " << L;
       if (!ok && ++check.failed > 10) return check;
@@ -135,8 +136,8 @@ TEST(ZSweepClosedForm, AxisAlignedBoxWithRaysThroughEdgesVerticesAndEdgeOnFaces)
   // planes x = 0 and y = 0, whose faces are edge-on, and through grid edges and vertices.
   const glm::dvec3 lo(-1, -1, -1), hi(1, 1, 1);
   for (const int tetsPerCube : {5, 6}) {
-    const SceneData data = sceneOf(makeBoxMesh(lo, hi, {4, 4, 3}, tetsPerCube, 0.5, {0, 0, 0}),
-                                   constantTf());
+    const SceneData data =
+        sceneOf(makeBoxMesh(lo, hi, {4, 4, 3}, tetsPerCube, 0.5, {0, 0, 0}), constantTf());
     Camera camera;
     camera.position = {0, 0, 5};
     camera.focalPoint = {0, 0, 0};
@@ -180,11 +181,11 @@ TEST(ZSweepClosedForm, CameraInsideAndNearPlaneCuttingTheBox) {
     bool parallel;
   };
   const Case cases[] = {
-      {{0.1, 0.2, 0.3}, {0.3, 0.1, -1}, 0.0, false},    // eye inside, rays start at the eye
-      {{0.1, 0.2, 0.3}, {0.3, 0.1, -1}, 0.35, false},   // eye inside, near plane inside too
-      {{0.2, -0.1, 2.5}, {0, 0, 0}, 2.0, false},        // eye outside, near plane cuts the box
-      {{0.2, -0.1, 2.5}, {0, 0, 0}, 2.0, true},         // same, parallel
-      {{0.05, 0.1, 0.2}, {0.1, 0.3, -1}, 0.0, true},    // parallel eye plane inside the box
+      {{0.1, 0.2, 0.3}, {0.3, 0.1, -1}, 0.0, false},   // eye inside, rays start at the eye
+      {{0.1, 0.2, 0.3}, {0.3, 0.1, -1}, 0.35, false},  // eye inside, near plane inside too
+      {{0.2, -0.1, 2.5}, {0, 0, 0}, 2.0, false},       // eye outside, near plane cuts the box
+      {{0.2, -0.1, 2.5}, {0, 0, 0}, 2.0, true},        // same, parallel
+      {{0.05, 0.1, 0.2}, {0.1, 0.3, -1}, 0.0, true},   // parallel eye plane inside the box
   };
   for (const Case& k : cases) {
     Camera camera;
@@ -291,16 +292,16 @@ void expectMatchesReference(const SceneData& data, const View& view, const std::
   for (int j = 0; j < got.height; ++j) {
     for (int i = 0; i < got.width; ++i) {
       float err = 0;
-      for (int c = 0; c < 4; ++c) err = std::max(err, std::fabs(got.at(i, j)[c] - expected.at(i, j)[c]));
+      for (int c = 0; c < 4; ++c)
+        err = std::max(err, std::fabs(got.at(i, j)[c] - expected.at(i, j)[c]));
       if (err <= kReferenceTolerance) {
         worst = std::max(worst, err);
         continue;
       }
       ++exceptions;
       const double d = distanceToBoundaryEdge(data, view, i + 0.5, j + 0.5);
-      EXPECT_LE(d, kSilhouetteDistancePx)
-          << what << ": pixel (" << i << ", " << j << ") off by " << err << " is " << d
-          << " px from any silhouette edge";
+      EXPECT_LE(d, kSilhouetteDistancePx) << what << ": pixel (" << i << ", " << j << ") off by "
+                                          << err << " is " << d << " px from any silhouette edge";
     }
   }
   EXPECT_LE(exceptions, kAllowedExceptionFraction * got.width * got.height) << what;
@@ -352,9 +353,8 @@ TEST(ZSweepVsReference, RealSpx) {
 
 TEST(ZSweepVsReference, LinearRampBoxWithTies) {
   // Rays through grid edges and vertices and along edge-on faces, with a varying scalar.
-  const SceneData data = sceneOf(makeBoxMesh({-1, -1, -1}, {1, 1, 1}, {4, 4, 4}, 5, 0.6,
-                                             {0.15, 0.1, -0.12}),
-                                 varyingTf(1.0));
+  const SceneData data = sceneOf(
+      makeBoxMesh({-1, -1, -1}, {1, 1, 1}, {4, 4, 4}, 5, 0.6, {0.15, 0.1, -0.12}), varyingTf(1.0));
   Camera camera;
   camera.position = {0, 0, 5};
   camera.focalPoint = {0, 0, 0};

@@ -1,13 +1,14 @@
 #include "tests/support/test_support.h"
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
-#include <sys/wait.h>
 
 namespace vf::test {
 
 std::optional<std::filesystem::path> realDataPath(const std::string& relative) {
-  const auto path = std::filesystem::path(VF_SOURCE_DIR) / ".." / "shared" / "data" / "real" / relative;
+  const auto path =
+      std::filesystem::path(VF_SOURCE_DIR) / ".." / "shared" / "data" / "real" / relative;
   if (!std::filesystem::exists(path)) return std::nullopt;
   return path;
 }
@@ -15,7 +16,8 @@ std::optional<std::filesystem::path> realDataPath(const std::string& relative) {
 std::filesystem::path scratchDir(const std::string& name) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   std::string leaf = name;
-  if (info != nullptr) leaf = std::string(info->test_suite_name()) + "." + info->name() + "." + name;
+  if (info != nullptr)
+    leaf = std::string(info->test_suite_name()) + "." + info->name() + "." + name;
   for (char& c : leaf) {
     if (c == '/') c = '_';
   }
@@ -32,7 +34,8 @@ CommandResult runVolflow(const std::string& arguments) {
   if (pipe == nullptr) return result;
   std::array<char, 4096> buffer{};
   std::size_t n = 0;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    result.output.append(buffer.data(), n);
   const int status = pclose(pipe);
   result.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;

@@ -25,7 +25,7 @@ CommandResult runVolflow(const std::string& arguments);
 }  // namespace vf::test
 
 // Skips the current test with a clear message when the real dataset is missing.
-#define VF_REAL_DATA_OR_SKIP(var, relative)                                             \
-  const auto var##Opt = ::vf::test::realDataPath(relative);                             \
+#define VF_REAL_DATA_OR_SKIP(var, relative)                                            \
+  const auto var##Opt = ::vf::test::realDataPath(relative);                            \
   if (!var##Opt) GTEST_SKIP() << "real data absent: ../shared/data/real/" << relative; \
   const std::filesystem::path var = *var##Opt

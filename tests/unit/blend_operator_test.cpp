@@ -30,8 +30,8 @@ constexpr float kLongChainTolerance = 4e-6f;
 // Seeds are printed so that a failure can be replayed: VF_TEST_SEED=<seed> reruns with it.
 std::mt19937 seededEngine(const char* test) {
   const char* fixed = std::getenv("VF_TEST_SEED");
-  const std::uint32_t seed = fixed ? static_cast<std::uint32_t>(std::strtoul(fixed, nullptr, 10))
-                                   : std::random_device{}();
+  const std::uint32_t seed =
+      fixed ? static_cast<std::uint32_t>(std::strtoul(fixed, nullptr, 10)) : std::random_device{}();
   std::cout << test << ": seed " << seed << " (replay with VF_TEST_SEED=" << seed << ")\n";
   return std::mt19937(seed);
 }
@@ -128,7 +128,8 @@ TEST(OpacityCorrection, MatchesTheClosedFormToFloatPrecision) {
     for (int i = 0; i <= 20000; ++i) {
       const float a = i < 100 ? std::pow(10.0f, -8.0f + 0.08f * i) : i / 20000.0f;
       const double exact = -std::expm1(double(e) * std::log1p(-double(a)));
-      ASSERT_NEAR(detail::correctedAlpha(a, e), exact, kRelative * exact) << "a=" << a << " e=" << e;
+      ASSERT_NEAR(detail::correctedAlpha(a, e), exact, kRelative * exact)
+          << "a=" << a << " e=" << e;
     }
     EXPECT_EQ(detail::correctedAlpha(1.0f, e), 1.0f);
   }

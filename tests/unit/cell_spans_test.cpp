@@ -17,7 +17,9 @@ constexpr double kExact = 0.0;
 // The exact integrator against 1 - exp(-tau L): its stated accuracy is 1e-9 relative.
 constexpr double kIntegratorTolerance = 1e-9;
 
-HitPoint hit(double t, int32_t a, int32_t b, double scalar = 0.0) { return {t, scalar, {a, b}}; }
+HitPoint hit(double t, int32_t a, int32_t b, double scalar = 0.0) {
+  return {t, scalar, {a, b}};
+}
 
 std::vector<CellSpan> spansOf(const std::vector<HitPoint>& hits) {
   CellSpanIndex index;
@@ -57,16 +59,16 @@ TEST(CellSpans, TiesAtAnEdgeInAnyOrderGiveTheSameSpans) {
     EXPECT_NEAR(length[1], 0.0, kExact);
     EXPECT_NEAR(length[2], 1.0, kExact);
     EXPECT_NEAR(length[3], 0.0, kExact);
-  } while (std::next_permutation(
-      tie.begin(), tie.end(),
-      [](const HitPoint& a, const HitPoint& b) { return a.cells < b.cells; }));
+  } while (std::next_permutation(tie.begin(), tie.end(), [](const HitPoint& a, const HitPoint& b) {
+    return a.cells < b.cells;
+  }));
 }
 
 TEST(CellSpans, CellStaysOpenWhileOtherCellsAreHitAlongItsFace) {
   // A ray lying in the face between cell 5 (one side) and cells 8, 9 (other side): cell 5 is hit
   // at 1 and 4, while 8 and 9 meet at 2.5 in between. Cell 5 still gets [1, 4].
-  const auto spans = spansOf(
-      {hit(1.0, 5, -1), hit(1.0, 8, -1), hit(2.5, 8, 9), hit(4.0, 5, -1), hit(4.0, 9, -1)});
+  const auto spans =
+      spansOf({hit(1.0, 5, -1), hit(1.0, 8, -1), hit(2.5, 8, 9), hit(4.0, 5, -1), hit(4.0, 9, -1)});
   ASSERT_EQ(spans.size(), 3u);
   EXPECT_EQ(spans[0].cell, 5);
   EXPECT_NEAR(spans[0].tBack, 4.0, kExact);

@@ -14,7 +14,8 @@ TEST(FlowGraph, EveryItemPassesEveryStageInOrderWhereAsked) {
   std::vector<int> stage1(kItems, 0);
   std::vector<std::size_t> writeOrder;
   std::vector<StageSpec> stages;
-  stages.push_back({"square", 0, false, [&](std::size_t i) { stage1[i] = static_cast<int>(i * i); }});
+  stages.push_back(
+      {"square", 0, false, [&](std::size_t i) { stage1[i] = static_cast<int>(i * i); }});
   stages.push_back({"write", 1, true, [&](std::size_t i) {
                       EXPECT_EQ(stage1[i], static_cast<int>(i * i));
                       writeOrder.push_back(i);

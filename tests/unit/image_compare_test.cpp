@@ -53,7 +53,7 @@ TEST(ImageCompare, KnownPerturbationGivesComputedNumbers) {
   EXPECT_EQ(c.maxErrorX, 1);
   EXPECT_EQ(c.maxErrorY, 2);
   EXPECT_NEAR(c.channel[0].rmse, std::sqrt(0.125 * 0.125 / 16), kMetricTolerance);  // 0.03125
-  EXPECT_NEAR(c.channel[0].psnr, -20 * std::log10(0.03125), 1e-9);             // 30.103 dB
+  EXPECT_NEAR(c.channel[0].psnr, -20 * std::log10(0.03125), 1e-9);                  // 30.103 dB
   EXPECT_NEAR(c.channel[0].maxAbs, 0.125, kMetricTolerance);
   EXPECT_NEAR(c.channel[1].rmse, std::sqrt(0.0625 * 0.0625 / 16), kMetricTolerance);
   EXPECT_EQ(c.channel[2].rmse, 0.0);

@@ -68,8 +68,8 @@ class Quadrature {
 };
 
 long double psiByQuadrature(const Quadrature& q, double a, double b) {
-  return q.integrate(
-      [&](long double x) { return std::exp(-(a * x + 0.5L * (b - a) * x * x)); }, 0, 1, 256);
+  return q.integrate([&](long double x) { return std::exp(-(a * x + 0.5L * (b - a) * x * x)); }, 0,
+                     1, 256);
 }
 
 TEST(IntegratorExact, ConstantExtinctionAndColorMatchClosedForm) {
@@ -219,7 +219,9 @@ TEST(IntegratorExact, BreakpointInsideSegmentIsRendered) {
 // The other kinds against exact, on random segments through a transfer function with several
 // color and opacity breakpoints.
 TransferFunction rainbow() {
-  return TransferFunction({{0.0, {0.1, 0.2, 0.9}}, {0.3, {0.1, 0.9, 0.3}}, {0.7, {0.9, 0.8, 0.1}},
+  return TransferFunction({{0.0, {0.1, 0.2, 0.9}},
+                           {0.3, {0.1, 0.9, 0.3}},
+                           {0.7, {0.9, 0.8, 0.1}},
                            {1.0, {0.9, 0.1, 0.1}}},
                           {{0.0, 0.05}, {0.2, 0.8}, {0.5, 0.1}, {0.8, 2.0}, {1.0, 0.3}}, 0.5);
 }

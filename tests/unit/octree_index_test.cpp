@@ -7,8 +7,8 @@
 #include <random>
 #include <vector>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include "datasets/generators.h"
 #include "engine/camera.h"
@@ -79,10 +79,11 @@ std::vector<ScreenRect> faceRects(const View& view, const TetMesh& mesh, const M
                                   double zMin) {
   std::vector<ScreenRect> rects;
   for (const TriFace& f : topo.faces) {
-    const auto poly = visibleProjection(
-        view, {glm::dvec3(mesh.positions[f[0]]), glm::dvec3(mesh.positions[f[1]]),
-               glm::dvec3(mesh.positions[f[2]])},
-        zMin);
+    const auto poly =
+        visibleProjection(view,
+                          {glm::dvec3(mesh.positions[f[0]]), glm::dvec3(mesh.positions[f[1]]),
+                           glm::dvec3(mesh.positions[f[2]])},
+                          zMin);
     if (poly.empty()) {
       rects.push_back({0, 0, 0, 0});
       continue;
@@ -114,10 +115,11 @@ Checked expectSuperset(const TetMesh& mesh, const MeshTopology& topo, const Spat
   const std::vector<ScreenRect> rects = faceRects(view, mesh, topo, zMin);
   std::vector<std::vector<glm::dvec2>> projected;
   for (const TriFace& f : topo.faces) {
-    projected.push_back(visibleProjection(
-        view, {glm::dvec3(mesh.positions[f[0]]), glm::dvec3(mesh.positions[f[1]]),
-               glm::dvec3(mesh.positions[f[2]])},
-        zMin));
+    projected.push_back(
+        visibleProjection(view,
+                          {glm::dvec3(mesh.positions[f[0]]), glm::dvec3(mesh.positions[f[1]]),
+                           glm::dvec3(mesh.positions[f[2]])},
+                          zMin));
   }
   Checked checked;
   std::vector<int32_t> faces;
@@ -129,7 +131,8 @@ Checked expectSuperset(const TetMesh& mesh, const MeshTopology& topo, const Spat
                             static_cast<float>((ty + 1) * view.heightPx() / tilesY)};
       index.query(ShaftQuery{view, tile, rects}, faces);
       bool ascending = true;
-      for (std::size_t k = 1; k < faces.size(); ++k) ascending = ascending && faces[k - 1] < faces[k];
+      for (std::size_t k = 1; k < faces.size(); ++k)
+        ascending = ascending && faces[k - 1] < faces[k];
       EXPECT_TRUE(ascending) << "tile (" << tx << ", " << ty << ") not strictly ascending";
       if (!ascending) return checked;
       checked.returned += faces.size();
@@ -170,8 +173,8 @@ TEST_P(IndexSuperset, SpxStyleMeshFromSeveralCameras) {
     glm::dvec3 dir(unit(rng), unit(rng), unit(rng));
     if (glm::length(dir) < 1e-3) dir = {0, 0, 1};
     camera.position = centre + glm::length(camera.position - centre) * glm::normalize(dir);
-    camera.viewUp = std::fabs(glm::normalize(dir).y) > 0.9 ? glm::dvec3(1, 0, 0)
-                                                             : glm::dvec3(0, 1, 0);
+    camera.viewUp =
+        std::fabs(glm::normalize(dir).y) > 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
     camera.parallelProjection = cam % 2 == 1;
     const View view(camera, 96, 80);
     SCOPED_TRACE("camera " + std::to_string(cam));
@@ -213,7 +216,8 @@ TEST_P(IndexSuperset, SingleTetAndOneHugeFace) {
   EXPECT_GT(c.touching, 0u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Kinds, IndexSuperset, ::testing::Values(IndexKind::Octree, IndexKind::None),
+INSTANTIATE_TEST_SUITE_P(Kinds, IndexSuperset,
+                         ::testing::Values(IndexKind::Octree, IndexKind::None),
                          [](const auto& param) { return std::string(toString(param.param)); });
 
 TEST(OctreeIndex, EmptyMeshBuildsAndReturnsNothing) {
