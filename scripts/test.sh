@@ -16,6 +16,17 @@ cmake --build --preset ci -j"$jobs"
 echo "== tests (ci)"
 ctest --preset ci -j"$jobs"
 
+echo "== bench smoke (bench/configs/quick.json)"
+rm -rf build/ci/bench-quick
+./build/ci/apps/volflow bench bench/configs/quick.json -o build/ci/bench-quick
+python3 - <<'PY'
+import csv, json
+rows = [json.loads(line) for line in open("build/ci/bench-quick/results.jsonl")]
+assert rows and all(r["status"] == "ok" for r in rows), "bench smoke: a run failed"
+assert len(list(csv.DictReader(open("build/ci/bench-quick/results.csv")))) == len(rows)
+print(f"bench smoke: {len(rows)} runs parsed")
+PY
+
 echo "== build (asan-ubsan)"
 cmake --preset asan-ubsan
 cmake --build --preset asan-ubsan -j"$jobs"
