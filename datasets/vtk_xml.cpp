@@ -401,8 +401,8 @@ void decodeAscii(const VtkXmlFile& file, const pugi::xml_node& node, DecodedArra
   array.adoptOwned();
 }
 
-// Decodes a DataArray element holding `tuples` tuples; its component count must be one of
-// `components` (0: any).
+// Decodes a DataArray element holding `tuples` tuples of `requiredComponents` components (0: as
+// many as the element says).
 DecodedArray decodeArray(const VtkXmlFile& file, const pugi::xml_node& node, std::size_t tuples,
                          int requiredComponents) {
   DecodedArray array;
