@@ -11,9 +11,12 @@ endif()
 
 add_library(vf_sanitizers INTERFACE)
 if(VF_SANITIZE)
-  target_compile_options(vf_sanitizers INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-                                                 -fno-sanitize-recover=undefined)
-  target_link_options(vf_sanitizers INTERFACE -fsanitize=address,undefined)
+  # -fno-sanitize=vptr: oneTBB's flow-graph tasks (Debian 2021.8) downcast in
+  # graph_task::destruct_and_deallocate after the destructor ran, which UBSan's vptr check reports
+  # inside TBB headers on every graph run; the other UB checks stay on.
+  target_compile_options(vf_sanitizers INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr
+                                                 -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(vf_sanitizers INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
 if(VF_TSAN)
   target_compile_options(vf_sanitizers INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
