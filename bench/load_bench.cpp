@@ -2,7 +2,9 @@
 // faces and use sets (issue 2: target <= 3 s on 2 cores, <= 100 bytes per tet).
 //  - BM_LoadVtu: readVtuMesh alone;
 //  - BM_BuildTopology: buildTopology on the loaded mesh;
-//  - BM_LoadAndBuild: both, the figure the target is about.
+//  - BM_LoadAndBuild: both, the figure the target is about;
+//  - BM_FirstTouch: only getting fresh memory the size of mesh + topology from the kernel (on
+//    virtual machines whose memory is populated lazily this floor is a large part of the rest).
 // The argument is the thread count. Counters: bytes_per_tet = (mesh + topology) / tets, tets.
 // The .vtu is written once to $TMPDIR/volflow-bench/spx3.vtu (from ../shared/data/real/spx/spx.off,
 // or from the built-in SPX-style mesh when the real data is absent; the label says which).
@@ -11,12 +13,14 @@
 #include <initializer_list>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
 #include "engine/flow_graph.h"
+#include "engine/large_array.h"
 #include "engine/mesh.h"
 
 namespace vf {
@@ -98,6 +102,22 @@ void BM_LoadAndBuild(benchmark::State& state, const Source& s) {
   }
 }
 
+// The floor the machine sets: getting as many fresh bytes as SPX3's mesh and topology hold, from
+// the kernel, faulted in (huge pages, all threads) and zeroed, with no other work.
+void BM_FirstTouch(benchmark::State& state, const Source& s) {
+  const TetMesh mesh = readVtuMesh(s.vtu);
+  const MeshTopology topo = buildTopology(mesh);
+  const std::size_t bytes = mesh.bytes() + topo.bytes();
+  const ThreadLimit limit(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    std::vector<unsigned char> block;
+    resizeLarge(block, bytes);
+    benchmark::DoNotOptimize(block.data());
+  }
+  state.counters["bytes"] = static_cast<double>(bytes);
+  state.SetLabel(s.label);
+}
+
 }  // namespace
 }  // namespace vf
 
@@ -114,6 +134,7 @@ int main(int argc, char** argv) {
   add("BM_LoadVtu", vf::BM_LoadVtu, {1, 2});
   add("BM_BuildTopology", vf::BM_BuildTopology, {1, 2});
   add("BM_LoadAndBuild", vf::BM_LoadAndBuild, {2});
+  add("BM_FirstTouch", vf::BM_FirstTouch, {2});
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

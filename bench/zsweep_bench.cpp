@@ -2,7 +2,8 @@
 //  - SPX (../shared/data/real/spx/spx.off, else the built-in SPX-style mesh) at 512^2 and 1024^2,
 //  - SPX subdivided twice (x64 cells) at 512^2 and 1024^2, SPX subdivided three times at 1024^2,
 // on 1 and 2 threads, tiled 16x16 (the paper's default) and untiled (1x1).
-// Mesh loading, subdivision, topology and the index build happen once, outside the timed loop.
+// Mesh loading, subdivision, topology, the index build and a first warm-up frame happen outside
+// the timed loop.
 // Run: build/<dir>/bench/zsweep_bench [--benchmark_filter=spx1024] [--benchmark_repetitions=5]
 #include <algorithm>
 #include <array>
@@ -80,6 +81,11 @@ void frameBenchmark(benchmark::State& state, Datasets& datasets, int levels, int
   RunStats setup;
   const auto renderer = makeRenderer(data, options, setup);
   const View view(frameBounds(data.bounds), sizePx, sizePx);
+  {
+    // The first frame also allocates the frame setup and the per-thread pools: not timed.
+    RunStats warmUp;
+    benchmark::DoNotOptimize(renderer->renderFrame(view, warmUp).pixels.data());
+  }
   RunStats total;
   int frames = 0;
   for (auto _ : state) {

@@ -9,6 +9,7 @@
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/parallel_reduce.h>
+#include <oneapi/tbb/parallel_sort.h>
 #include <glm/geometric.hpp>
 
 #include "engine/large_array.h"
@@ -190,6 +191,19 @@ class Setup {
         },
         [](bool x, bool y) { return x || y; });
 
+    // The sweep order of the vertices, (float depth, id), as ranks from 1 (0 is kept for the
+    // pseudo-faces, which come first): a face's sweep key is its nearest vertex's rank.
+    resizeReusing(sortedKeys_, nv);
+    std::copy(out_.vertexKey.begin(), out_.vertexKey.end(), sortedKeys_.begin());
+    oneapi::tbb::parallel_sort(sortedKeys_.begin(), sortedKeys_.end());
+    resizeReusing(out_.vertexRank, nv);
+    resizeReusing(out_.rankDepth, nv + 1);
+    out_.rankDepth[0] = -std::numeric_limits<float>::infinity();
+    oneapi::tbb::parallel_for(std::size_t{0}, nv, [&](std::size_t k) {
+      out_.vertexRank[sortedKeys_[k] & 0xffffffffu] = static_cast<uint32_t>(k + 1);
+      out_.rankDepth[k + 1] = sortKeyDepth(sortedKeys_[k]);
+    });
+
     // Every face's entries are written by setupFace.
     resizeReusing(out_.rects, nf);
     resizeReusing(out_.rasters, nf);
@@ -216,10 +230,10 @@ class Setup {
   // Returns false when the face needs near-plane clipping.
   bool setupFace(std::size_t f) {
     const TriFace& tri = in_.topology.faces[f];
-    uint64_t key = out_.vertexKey[tri[0]];
+    uint32_t key = out_.vertexRank[tri[0]];
     int behind = 0;
     for (int k = 0; k < 3; ++k) {
-      key = std::min(key, out_.vertexKey[tri[k]]);
+      key = std::min(key, out_.vertexRank[tri[k]]);
       behind += depth_[tri[k]] < near_ ? 1 : 0;
     }
     out_.sweepKey[f] = key;
@@ -456,6 +470,7 @@ class Setup {
   FrameSetup& out_;
   const RayMaps rays_;
   std::vector<double>& depth_ = out_.vertexDepth;
+  std::vector<uint64_t>& sortedKeys_ = out_.sortedVertexKeys;
   double near_ = 0;
 };
 

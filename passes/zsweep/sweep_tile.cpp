@@ -60,8 +60,8 @@ class TileSweep {
     float targetZ = -kInfinity;
     std::size_t i = 0;
     while (i < order.size()) {
-      const uint64_t key = order[i].key;
-      const float sweepZ = key == 0 ? -kInfinity : sortKeyDepth(key);
+      const uint32_t key = order[i].key;
+      const float sweepZ = setup_.rankDepth[key];
       // Reaching the target Z, or holding more entries than the memory guard allows, makes the
       // touched pixels composite up to the sweep depth; any sweep depth is a valid flush point.
       bool flushed = false;

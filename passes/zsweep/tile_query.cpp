@@ -19,6 +19,37 @@ bool overlaps(const ScreenRect& a, const TileRect& t) {
          a.y0 < static_cast<float>(t.y1) && static_cast<float>(t.y0) < a.y1;
 }
 
+// Stable LSD radix sort by key (vertex ranks <= maxKey), 11 bits a pass: ties keep the input's
+// ascending face order, so the result is ordered by (key, face).
+void sortByKey(std::vector<SweepItem>& items, std::size_t maxKey, SweepScratch& scratch) {
+  constexpr int kDigitBits = 11;
+  constexpr uint32_t kBuckets = 1u << kDigitBits;
+  if (items.size() < 64) {
+    std::stable_sort(items.begin(), items.end(),
+                     [](const SweepItem& a, const SweepItem& b) { return a.key < b.key; });
+    return;
+  }
+  scratch.sortBuffer.resize(items.size());
+  scratch.digitCounts.resize(kBuckets);
+  std::vector<SweepItem>* from = &items;
+  std::vector<SweepItem>* to = &scratch.sortBuffer;
+  for (int shift = 0; shift < 32 && (maxKey >> shift) != 0; shift += kDigitBits) {
+    std::fill(scratch.digitCounts.begin(), scratch.digitCounts.end(), 0u);
+    for (const SweepItem& item : *from) ++scratch.digitCounts[(item.key >> shift) & (kBuckets - 1)];
+    uint32_t sum = 0;
+    for (uint32_t& c : scratch.digitCounts) {
+      const uint32_t n = c;
+      c = sum;
+      sum += n;
+    }
+    for (const SweepItem& item : *from) {
+      (*to)[scratch.digitCounts[(item.key >> shift) & (kBuckets - 1)]++] = item;
+    }
+    std::swap(from, to);
+  }
+  if (from != &items) items.swap(*from);
+}
+
 }  // namespace
 
 void queryTile(const TileContext& context, const TileRect& tile, SweepScratch& scratch,
@@ -43,9 +74,7 @@ void queryTile(const TileContext& context, const TileRect& tile, SweepScratch& s
       counters.countProjection(id, setup.totalFaces());
     }
   }
-  std::sort(order.begin(), order.end(), [](const SweepItem& a, const SweepItem& b) {
-    return a.key != b.key ? a.key < b.key : a.face < b.face;
-  });
+  sortByKey(order, setup.vertexRank.size(), scratch);
 }
 
 }  // namespace vf::detail

@@ -215,8 +215,9 @@ class ZSweepRenderer final : public Renderer {
   };
 
   static std::size_t frameSetupBytes(const detail::FrameSetup& s) {
-    return s.screenX.size() * sizeof(double) * 3 + s.vertexKey.size() * sizeof(uint64_t) +
-           s.rects.size() * (sizeof(ScreenRect) + sizeof(detail::FaceRaster) + sizeof(uint64_t)) +
+    return s.screenX.size() * (sizeof(double) * 3 + sizeof(uint64_t) + sizeof(uint32_t)) +
+           s.rankDepth.size() * sizeof(float) +
+           s.rects.size() * (sizeof(ScreenRect) + sizeof(detail::FaceRaster) + sizeof(uint32_t)) +
            s.polygons.size() * sizeof(detail::ScreenPolygon) +
            s.pseudoCell.size() * sizeof(int32_t);
   }

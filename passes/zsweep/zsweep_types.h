@@ -72,12 +72,15 @@ struct FrameSetup {
 
   std::vector<double> vertexDepth;       // per vertex
   std::vector<double> screenX, screenY;  // per vertex (undefined behind the near plane)
-  std::vector<uint64_t> vertexKey;       // per vertex
+  std::vector<uint64_t> vertexKey;       // per vertex: vertexSortKey
+  std::vector<uint32_t> vertexRank;      // per vertex: 1 + its place in (depth, id) order
+  std::vector<float> rankDepth;          // per rank: the vertex's float depth (rank 0: -inf)
+  std::vector<uint64_t> sortedVertexKeys;  // scratch of the rank computation
 
   // Per face id (real faces first, then pseudo-faces).
   std::vector<ScreenRect> rects;  // pixel index ranges, empty when culled
   std::vector<FaceRaster> rasters;
-  std::vector<uint64_t> sweepKey;  // key of the face's nearest vertex (pseudo-faces: 0)
+  std::vector<uint32_t> sweepKey;  // rank of the face's nearest vertex (pseudo-faces: 0)
   std::vector<ScreenPolygon> polygons;
   std::vector<int32_t> pseudoCell;  // the cell of each pseudo-face
 
@@ -99,7 +102,7 @@ void runFaceSetup(const FaceSetupInput& input, FrameSetup& out);
 
 // One face in a tile's sweep order.
 struct SweepItem {
-  uint64_t key;
+  uint32_t key;  // FrameSetup::sweepKey
   int32_t face;
 };
 
@@ -161,6 +164,8 @@ struct SweepCounters {
 // Per-thread scratch reused across tiles and frames (no per-pixel heap allocation).
 struct SweepScratch {
   std::vector<int32_t> queried;
+  std::vector<SweepItem> sortBuffer;
+  std::vector<uint32_t> digitCounts;
   std::vector<PixelList> pixels;
   std::vector<OverflowEntry> pool;
   int32_t freeHead = -1;

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include "datasets/generators.h"
+#include "datasets/mesh_io.h"
+#include "datasets/scene_loader.h"
 #include "engine/error.h"
 #include "engine/scene.h"
 #include "tests/support/test_support.h"
@@ -192,6 +195,56 @@ TEST(Scene, ValidateImageSize) {
   EXPECT_NO_THROW(validateImageSize(1, kMaxImageSidePx, "x"));
   EXPECT_THROW(validateImageSize(-1, 10, "x"), DataError);
   EXPECT_THROW(validateImageSize(10, kMaxImageSidePx + 1, "x"), DataError);
+}
+
+TEST(SceneLoader, BuiltInSceneIsComplete) {
+  const Scene scene = builtInScene();
+  EXPECT_EQ(scene.sourceName, "<built-in>");
+  EXPECT_EQ(scene.widthPx, 512);
+  EXPECT_EQ(scene.heightPx, 512);
+  ASSERT_TRUE(scene.camera.has_value());
+  EXPECT_NO_THROW(validateCamera(*scene.camera, "<built-in>"));
+  ASSERT_TRUE(scene.transferFunction.has_value());
+  const SceneData data = loadBuiltInData(scene);
+  ASSERT_TRUE(data.mesh && data.topology && data.scalars);
+  EXPECT_EQ(data.topology->cellFaces.size(), data.mesh->tetCount());
+  EXPECT_EQ(data.scalars, &data.mesh->fields.front());
+  // The camera looks at the data: the focal point is inside the bounds.
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_GE(scene.camera->focalPoint[a], data.bounds.lo[a]);
+    EXPECT_LE(scene.camera->focalPoint[a], data.bounds.hi[a]);
+  }
+  EXPECT_EQ(sceneCamera(scene, data).position, scene.camera->position);
+}
+
+TEST(SceneLoader, MeshFileWithDefaultsAndBadField) {
+  const auto dir = test::scratchDir("loader");
+  const TetMesh box = makeBoxMesh({0, 0, 0}, {3, 4, 12}, {1, 1, 2}, 6, 2.0, {0, 0, 1});
+  writeOffMesh(box, dir / "box.off");
+  const Scene scene = parseSceneText(R"({"mesh": "box.off"})", "s.json", dir);
+  const SceneData data = loadSceneData(scene);
+  ASSERT_TRUE(data.mesh);
+  EXPECT_EQ(data.bounds.hi, glm::dvec3(3, 4, 12));
+  // Default transfer function over the field's range [2, 14]; unit distance 1/25 of the
+  // bounding-box diagonal (13).
+  EXPECT_DOUBLE_EQ(data.transferFunction.colorNodes().front().scalar, 2.0);
+  EXPECT_DOUBLE_EQ(data.transferFunction.colorNodes().back().scalar, 14.0);
+  EXPECT_NEAR(data.transferFunction.unitDistance(), 13.0 / 25.0, 1e-12);
+  // No camera in the scene: frame the bounds.
+  const Camera camera = sceneCamera(scene, data);
+  EXPECT_EQ(camera.focalPoint, glm::dvec3(1.5, 2, 6));
+
+  const Scene wrongField = parseSceneText(R"({"mesh": "box.off", "field": "rho"})", "s.json", dir);
+  try {
+    loadSceneData(wrongField);
+    ADD_FAILURE() << "a missing field loaded";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("s.json: key 'field': no field named 'rho'"),
+              std::string::npos)
+        << e.what();
+  }
+  const Scene missing = parseSceneText(R"({"mesh": "nope.off"})", "s.json", dir);
+  EXPECT_THROW(loadSceneData(missing), DataError);
 }
 
 }  // namespace
