@@ -118,6 +118,15 @@ std::string sizeText(const Context& ctx, const std::string& text, const std::str
 std::string canonicalSetting(const Context& ctx, const std::string& key, const std::string& value,
                              const std::string& where) {
   if (key == "size") return sizeText(ctx, value, where);
+  if (key == "peer" || key == "peer_integrator") {
+    const auto& allowed = key == "peer" ? peerNames() : peerIntegratorNames();
+    if (std::find(allowed.begin(), allowed.end(), value) == allowed.end()) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      bad(ctx, where, "'" + value + "' is not one of " + list);
+    }
+    return value;
+  }
   std::string text = value;
   if (key == "threads" && value == "cores") text = std::to_string(ctx.hardwareThreads);
   RenderOptions scratch;
@@ -399,6 +408,22 @@ std::string stableHash(const std::string& text) {
   char out[17];
   std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
   return out;
+}
+
+const std::vector<std::string>& peerNames() {
+  static const std::vector<std::string> names = {"vtk-zsweep", "vtk-ug-raycast",
+                                                 "vtk-projected-tetrahedra", "vtk-fixed-point"};
+  return names;
+}
+
+const std::vector<std::string>& peerIntegratorNames() {
+  static const std::vector<std::string> names = {"default", "linear", "partial", "preintegration",
+                                                 "homogeneous"};
+  return names;
+}
+
+bool isPeerKey(const std::string& key) {
+  return key == "peer" || key == "peer_integrator";
 }
 
 std::string settingOr(const BenchPoint& point, const std::string& key,

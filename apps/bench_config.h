@@ -65,6 +65,12 @@ BenchConfig loadBenchConfig(const std::filesystem::path& file, int hardwareThrea
 // 16 lowercase hex digits of the 64-bit FNV-1a hash of text (stable across runs and machines).
 std::string stableHash(const std::string& text);
 
+// Peers (bench/peers/vtk_peer.py): the values of the "peer" and "peer_integrator" settings, which
+// are not render options; isPeerKey tells them apart.
+const std::vector<std::string>& peerNames();
+const std::vector<std::string>& peerIntegratorNames();
+bool isPeerKey(const std::string& key);
+
 // The value of a setting of a point, or fallback when the point does not set it.
 std::string settingOr(const BenchPoint& point, const std::string& key, const std::string& fallback);
 

@@ -26,6 +26,7 @@
 #include <glm/geometric.hpp>
 
 #include "apps/bench_config.h"
+#include "apps/bench_peer.h"
 #include "apps/bench_results.h"
 #include "datasets/generators.h"
 #include "datasets/scene_loader.h"
@@ -304,7 +305,9 @@ Record optionsRecord(const RenderOptions& o) {
 
 RenderOptions resolveOptions(const Scene& scene, const BenchPoint& point) {
   RenderOptions o = scene.render;
-  for (const auto& [k, v] : point.settings) setRenderOption(o, k, v, "bench point " + point.id);
+  for (const auto& [k, v] : point.settings) {
+    if (!isPeerKey(k)) setRenderOption(o, k, v, "bench point " + point.id);
+  }
   return o;
 }
 
@@ -444,6 +447,123 @@ Record baseRecord(const BenchConfig& config, const BenchPoint& p, const Record& 
   return r;
 }
 
+// Compares a run's image with the scene's reference and records it (or why it could not).
+void addAccuracy(Record& r, const BenchConfig& config, const BenchPoint& p,
+                 const LoadedScene& scene, ReferenceCache& references, const Image& image,
+                 std::int64_t nonFinite) {
+  if (nonFinite > 0) {
+    r["accuracy_error"] = std::to_string(nonFinite) + " pixels are NaN or infinite";
+    return;
+  }
+  const ReferenceResult ref = references.get(config.scenes[p.scene], scene, p.widthPx, p.heightPx);
+  if (!ref.image) {
+    r["accuracy_error"] = ref.error;
+    return;
+  }
+  const ImageComparison e =
+      compareImages(image, *ref.image, config.accuracyTolerance, "run", "reference");
+  Record a;
+  a["rmse"] = e.overall.rmse;
+  if (std::isfinite(e.overall.psnr)) {
+    a["psnr_db"] = e.overall.psnr;
+  } else {
+    a["psnr_db"] = nullptr;  // identical images: infinite PSNR, which JSON cannot hold
+  }
+  a["max_abs"] = e.overall.maxAbs;
+  a["max_abs_pixel"] = {e.maxErrorX, e.maxErrorY};
+  a["identical"] = e.overall.maxAbs == 0.0;
+  a["pixels_over_tolerance"] = e.pixelsOverTolerance;
+  a["tolerance"] = config.accuracyTolerance;
+  a["reference"] = ref.key;
+  a["reference_cached"] = ref.cached;
+  if (!ref.cached) a["reference_seconds"] = ref.seconds;
+  r["accuracy"] = a;
+}
+
+// A point with a "peer" setting: VTK renders the scene (apps/bench_peer.h), timed by the peer
+// itself around each render; the record has the same fields where they apply.
+Record runPeerPoint(Record r, const BenchConfig& config, const BenchPoint& p,
+                    const LoadedScene& scene, ReferenceCache& references,
+                    const std::filesystem::path& workDir) {
+  std::string stage = "options";
+  try {
+    const RenderOptions options = resolveOptions(scene.scene, p);
+    PeerRequest request;
+    request.peer = settingOr(p, "peer", "");
+    request.integrator = settingOr(p, "peer_integrator", "default");
+    request.widthPx = p.widthPx;
+    request.heightPx = p.heightPx;
+    request.threads = p.threads;
+    request.warmup = p.warmup;
+    request.repeats = p.repeats;
+    if (scene.data.volume) {
+      const glm::dvec3 sp = scene.data.volume->spacing;
+      request.sampleDistance = options.stepVoxels * std::min({sp.x, sp.y, sp.z});
+    }
+    Record params = optionsRecord(options);
+    params["method"] = request.peer;
+    params["integrator"] = request.integrator;
+    r["params"] = params;
+    stage = "peer";
+    const PeerRun run = runPeer(request, scene.data, scene.camera, workDir / p.id);
+    if (!run.unavailable.empty()) {
+      r["status"] = "skipped";
+      r["error"] = run.unavailable;
+      return r;
+    }
+    r["status"] = "ok";
+    r["peer"] = run.info;
+    r["threads_effective"] = run.info.value("threads", p.threads);
+    r["warmup"] = p.warmup;
+    r["repeats"] = static_cast<int>(run.frameSeconds.size());
+    // The peer's setup happens in its untimed warm-up frames, and its memory in its own process.
+    r["setup_seconds"] = nullptr;
+    Record memory;
+    memory["peak_bytes"] = nullptr;
+    memory["scene_bytes"] = scene.info.value("bytes", std::size_t{0});
+    memory["peak_is_per_run"] = false;
+    r["memory"] = memory;
+    const Spread frame = spreadOf(run.frameSeconds);
+    r["frame_seconds"] = spreadRecord(frame, true);
+    r["frame_seconds_all"] = run.frameSeconds;
+    const double median = frame.median > 0.0 ? frame.median : 1e-300;
+    if (scene.data.mesh)
+      r["tets_per_second"] = static_cast<double>(scene.data.mesh->tetCount()) / median;
+    if (scene.data.volume) {
+      r["voxels_per_second"] = static_cast<double>(scene.data.volume->voxelCount()) / median;
+    }
+    r["pixels_per_second"] = static_cast<double>(p.widthPx) * p.heightPx / median;
+    std::int64_t nonFinite = 0;
+    for (const auto& px : run.image.pixels) {
+      nonFinite += !(std::isfinite(px.r) && std::isfinite(px.g) && std::isfinite(px.b) &&
+                     std::isfinite(px.a));
+    }
+    r["nonfinite_pixels"] = nonFinite;
+    if (p.saveImages) {
+      stage = "saving the image";
+      const auto dir = workDir.parent_path() / "images";
+      std::filesystem::create_directories(dir);
+      writeImage(run.image, dir / (p.id + ".exr"));
+      r["image"] = (std::filesystem::path("images") / (p.id + ".exr")).string();
+    }
+    if (p.accuracy) {
+      stage = "reference";
+      addAccuracy(r, config, p, scene, references, run.image, nonFinite);
+    }
+  } catch (const std::bad_alloc&) {
+    r["status"] = "failed";
+    r["error"] = stage + ": out of memory";
+  } catch (const std::exception& e) {
+    if (stage == "reference") {
+      r["accuracy_error"] = std::string(e.what());
+    } else {
+      r["status"] = "failed";
+      r["error"] = stage + ": " + e.what();
+    }
+  }
+  return r;
+}
+
 Record runPoint(const BenchConfig& config, const BenchPoint& p, const LoadedScene& scene,
                 ReferenceCache& references, const std::filesystem::path& imageDir,
                 const Record& machine) {
@@ -454,6 +574,10 @@ Record runPoint(const BenchConfig& config, const BenchPoint& p, const LoadedScen
     return r;
   }
   r["scene_info"] = scene.info;
+  if (!settingOr(p, "peer", "").empty()) {
+    return runPeerPoint(std::move(r), config, p, scene, references,
+                        imageDir.parent_path() / "peer-work");
+  }
   std::string stage = "options";
   try {
     const RenderOptions options = resolveOptions(scene.scene, p);
@@ -594,34 +718,9 @@ Record runPoint(const BenchConfig& config, const BenchPoint& p, const LoadedScen
       r["image"] = (std::filesystem::path("images") / (p.id + ".exr")).string();
     }
 
-    if (p.accuracy && nonFinite > 0) {
-      r["accuracy_error"] = std::to_string(nonFinite) + " pixels are NaN or infinite";
-    } else if (p.accuracy) {
+    if (p.accuracy) {
       stage = "reference";
-      const ReferenceResult ref =
-          references.get(config.scenes[p.scene], scene, p.widthPx, p.heightPx);
-      if (ref.image) {
-        const ImageComparison e =
-            compareImages(*image, *ref.image, config.accuracyTolerance, "run", "reference");
-        Record a;
-        a["rmse"] = e.overall.rmse;
-        if (std::isfinite(e.overall.psnr)) {
-          a["psnr_db"] = e.overall.psnr;
-        } else {
-          a["psnr_db"] = nullptr;  // identical images: infinite PSNR, which JSON cannot hold
-        }
-        a["max_abs"] = e.overall.maxAbs;
-        a["max_abs_pixel"] = {e.maxErrorX, e.maxErrorY};
-        a["identical"] = e.overall.maxAbs == 0.0;
-        a["pixels_over_tolerance"] = e.pixelsOverTolerance;
-        a["tolerance"] = config.accuracyTolerance;
-        a["reference"] = ref.key;
-        a["reference_cached"] = ref.cached;
-        if (!ref.cached) a["reference_seconds"] = ref.seconds;
-        r["accuracy"] = a;
-      } else {
-        r["accuracy_error"] = ref.error;
-      }
+      addAccuracy(r, config, p, scene, references, *image, nonFinite);
     }
   } catch (const std::bad_alloc&) {
     r["status"] = "failed";

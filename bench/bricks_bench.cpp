@@ -2,7 +2,9 @@
 //  - casting throughput in samples per second: a 256^3 procedural volume (Marschner-Lobb) at
 //    1024^2, step 1 voxel, with and without empty-brick skipping;
 //  - pipeline blending of a 1024^2 frame through 8 and 64 stages against a memcpy of the same bytes
-//    in the same run (bytes read from the sub-images per frame).
+//    in the same run (bytes read from the sub-images per frame);
+//  - an orbit of 36 frames (10 degrees apart) with 8 and 64 bricks: sustained frames per second
+//    and the latency of each frame (render only; `volflow render --frames 36` adds the writing).
 // Run: build/<dir>/bench/bricks_bench [--benchmark_filter=...]; setup is outside the timed loops.
 #include <algorithm>
 #include <cstring>
@@ -14,8 +16,11 @@
 #include <benchmark/benchmark.h>
 #include <oneapi/tbb/parallel_for.h>
 
+#include <glm/geometric.hpp>
+
 #include "datasets/generators.h"
 #include "engine/flow_graph.h"
+#include "engine/renderer.h"
 #include "passes/bricks/bricks_types.h"
 
 namespace vf {
@@ -152,6 +157,72 @@ BENCHMARK(BM_Blending)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(1.0);
+
+// The camera turned about its view-up through the focal point (as vtkCamera::Azimuth).
+Camera orbitCamera(Camera c, double degrees) {
+  const double radians = degrees * 3.14159265358979323846 / 180.0;
+  const glm::dvec3 k = glm::normalize(c.viewUp);
+  const glm::dvec3 v = c.position - c.focalPoint;
+  c.position = c.focalPoint + v * std::cos(radians) + glm::cross(k, v) * std::sin(radians) +
+               k * glm::dot(k, v) * (1.0 - std::cos(radians));
+  return c;
+}
+
+// Arguments: bricks per axis (2: 8 bricks, 4: 64 bricks). One iteration is the whole orbit of 36
+// frames on the 256^3 volume at 1024^2 with the sparse transfer function (empty bricks skipped, as
+// the method does); counters: sustained fps, and per-frame latency median / max in ms, with the
+// casting and blending parts of the median frame.
+void BM_Orbit(benchmark::State& state) {
+  constexpr int kFrames = 36;
+  const ThreadLimit limit(kThreads);
+  const int bricks = static_cast<int>(state.range(0));
+  SceneData data;
+  Volume volume = makeMarschnerLobbVolume(kVolumeSide);
+  data.bounds = {volume.origin, volume.origin + glm::dvec3(volume.dims - 1) * volume.spacing};
+  data.transferFunction = benchTransfer(true, 2.0 * volume.spacing.x);
+  data.volume = std::make_shared<const Volume>(std::move(volume));
+  RenderOptions options;
+  options.method = MethodKind::Bricks;
+  options.bricksX = options.bricksY = options.bricksZ = bricks;
+  options.stepVoxels = 1.0;
+  RunStats setupStats;
+  const auto renderer = makeRenderer(data, options, setupStats);
+  const Camera start = frameBounds(data.bounds);
+  std::vector<double> latency, casting, blending;
+  double wallSeconds = 0.0;
+  for (auto _ : state) {
+    const Stopwatch wall;
+    for (int f = 0; f < kFrames; ++f) {
+      RunStats stats;
+      const Stopwatch frame;
+      Image image = renderer->renderFrame(
+          View(orbitCamera(start, 360.0 * f / kFrames), kImageSide, kImageSide), stats);
+      benchmark::DoNotOptimize(image.pixels.data());
+      latency.push_back(frame.seconds());
+      casting.push_back(stats.seconds["brick_casting"]);
+      blending.push_back(stats.seconds["blending"]);
+    }
+    wallSeconds += wall.seconds();
+  }
+  std::vector<std::size_t> order(latency.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return latency[a] < latency[b]; });
+  const std::size_t median = order[order.size() / 2];
+  state.counters["fps"] = static_cast<double>(latency.size()) / wallSeconds;
+  state.counters["latency_ms_median"] = 1e3 * latency[median];
+  state.counters["latency_ms_max"] = 1e3 * latency[order.back()];
+  state.counters["cast_ms_median_frame"] = 1e3 * casting[median];
+  state.counters["blend_ms_median_frame"] = 1e3 * blending[median];
+  state.counters["bricks_empty"] = static_cast<double>(setupStats.counts["bricks_empty"]);
+}
+BENCHMARK(BM_Orbit)
+    ->ArgNames({"bricks_per_axis"})
+    ->Arg(2)
+    ->Arg(4)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
 
 }  // namespace
 }  // namespace vf

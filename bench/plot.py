@@ -156,7 +156,8 @@ def chart_error_vs_time(plt, ok, out_dir, made, metric, name, ylabel):
             series.setdefault(key, []).append((frame_median(r), max(err, ERROR_FLOOR), err == 0.0))
         for key, pts in sorted(series.items()):
             pts.sort()
-            line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=key, alpha=0.85)
+            style = "s:" if key.startswith("vtk-") else "o-"  # peers dotted, square markers
+            line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], style, label=key, alpha=0.85)
             exact = [p for p in pts if p[2]]
             if exact:
                 ax.plot([p[0] for p in exact], [p[1] for p in exact], "o", mfc="none", ms=11,
@@ -375,6 +376,49 @@ def table1(ok, records):
     return "\n".join(lines) + "\n"
 
 
+def peers_table(ok):
+    """Each VTK peer beside the fastest of our runs on the same scene and size whose error is equal
+    or lower (issue 6/7: faster at equal or lower error)."""
+    peers = [r for r in ok if str(params(r).get("method", "")).startswith("vtk-") and r.get("accuracy")]
+    if not peers:
+        return None
+    ours = [r for r in ok if not str(params(r).get("method", "")).startswith("vtk-")
+            and r.get("accuracy") and frame_median(r) and params(r).get("method") != "reference"]
+    lines = ["# VTK peers", "",
+             "Same scene, camera, transfer function and image; time of the render only (median); "
+             "error against our exact reference (RMSE / max abs over premultiplied RGBA; VTK's "
+             "frame buffer has 8 bits per channel, so its floor is about 2e-3 max abs). "
+             "*Ours* is our fastest run on the same scene and size with RMSE ≤ the peer's; "
+             "speed-up is the peer's time over ours. Threads are those granted; VTK's ZSWEEP uses one "
+             "whatever the setting, and projected tetrahedra draw through OpenGL (here Mesa "
+             "llvmpipe under Xvfb, with its own threads).", "",
+             "| scene | size | peer | integrator / step | threads | peer s | peer RMSE | peer max abs "
+             "| ours | ours s | ours RMSE | speed-up |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in sorted(peers, key=lambda r: (r.get("scene", ""), size_label(r), params(r).get("method"))):
+        a = r["accuracy"]
+        same = [o for o in ours if o.get("scene") == r.get("scene") and size_label(o) == size_label(r)
+                and o["accuracy"]["rmse"] <= a["rmse"]]
+        best = min(same, key=frame_median) if same else None
+        if best:
+            bp = params(best)
+            what = "%s/%s %s thr" % (bp.get("method"), bp.get("integrator") if bp.get("method") != "bricks"
+                                      else "step %g" % bp.get("step", 0), threads_of(best))
+            tail = "%s | %s | %.3g | %.1f×" % (what, fmt_seconds(frame_median(best)),
+                                                   best["accuracy"]["rmse"],
+                                                   frame_median(r) / frame_median(best))
+        else:
+            tail = "none at this error | | |"
+        # The fixed-point mapper has no integrator choice; its sample distance is the step.
+        how = ("step %g" % params(r).get("step", 0) if params(r).get("method") == "vtk-fixed-point"
+               else params(r).get("integrator"))
+        lines.append("| %s | %s | %s | %s | %s | %s | %.3g | %.3g | %s |" % (
+            r.get("scene_label", r.get("scene")), size_label(r), params(r).get("method"),
+            how, threads_of(r), fmt_seconds(frame_median(r)), a["rmse"],
+            a["max_abs"], tail))
+    return "\n".join(lines) + "\n"
+
+
 def summary(records):
     lines = ["# Bench results", "", "Machine: " + machine_line(records), "",
              "| scene | size | method | integrator | index | tiles | threads | frame s (median) "
@@ -411,6 +455,11 @@ def make_charts(results_dir):
         made.append("table1.md")
     else:
         skipped.append("table 1: no zsweep run on an SPX scene")
+    pt = peers_table(ok)
+    if pt:
+        with open(os.path.join(out_dir, "peers.md"), "w", encoding="utf-8") as f:
+            f.write(pt)
+        made.append("peers.md")
     plt = pyplot()
     for why in (
             chart_error_vs_time(plt, ok, out_dir, made, "rmse", "error_vs_time", "RMSE (premultiplied RGBA)"),

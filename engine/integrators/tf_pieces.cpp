@@ -15,6 +15,10 @@ TfPieces::TfPieces(const TransferFunction& tf) : scalars_(tf.breakpoints()) {
     scalars_.push_back(0.0);
     samples_.push_back({});
   }
+  inverseWidths_.assign(scalars_.size(), 0.0);
+  for (std::size_t i = 1; i < scalars_.size(); ++i) {
+    inverseWidths_[i] = 1.0 / (scalars_[i] - scalars_[i - 1]);
+  }
 }
 
 }  // namespace vf::detail

@@ -36,13 +36,23 @@ class TfPieces {
     for (double b : scalars_) n += b <= s ? 1 : 0;
     return n;
   }
+  // countBelow(s) and countAtOrBelow(s) in one pass.
+  void counts(double s, int& below, int& atOrBelow) const {
+    int lo = 0, hi = 0;
+    for (double b : scalars_) {
+      lo += b < s ? 1 : 0;
+      hi += b <= s ? 1 : 0;
+    }
+    below = lo;
+    atOrBelow = hi;
+  }
   // Color and extinction at s, given upper = countAtOrBelow(s).
   TfSample sample(double s, int upper) const {
     if (upper <= 0) return samples_.front();
     if (upper >= count()) return samples_.back();
     const TfSample& lo = samples_[upper - 1];
     const TfSample& hi = samples_[upper];
-    const double t = (s - scalars_[upper - 1]) / (scalars_[upper] - scalars_[upper - 1]);
+    const double t = (s - scalars_[upper - 1]) * inverseWidths_[upper];
     return {lo.color + t * (hi.color - lo.color), lo.tau + t * (hi.tau - lo.tau)};
   }
   TfSample sample(double s) const { return sample(s, countAtOrBelow(s)); }
@@ -50,6 +60,8 @@ class TfPieces {
  private:
   std::vector<double> scalars_;
   std::vector<TfSample> samples_;
+  // 1 / (scalars_[i] - scalars_[i - 1]) for i >= 1: a product instead of a division per sample.
+  std::vector<double> inverseWidths_;
   double maxTau_ = 0.0;
 };
 
@@ -66,20 +78,22 @@ template <class PieceRule>
 glm::dvec4 integrateSplit(const TfPieces& tf, double sf, double sb, double lengthWorld,
                           const PieceRule& rule) {
   if (!(lengthWorld > 0.0)) return glm::dvec4(0.0);
-  const int upperFront = tf.countAtOrBelow(sf);
+  int belowFront = 0, upperFront = 0, belowBack = 0, upperBack = 0;
+  tf.counts(sf, belowFront, upperFront);
+  tf.counts(sb, belowBack, upperBack);
   const TfSample front = tf.sample(sf, upperFront);
   int first = 0;  // breakpoints strictly between sf and sb, in the order the ray meets them
   int last = 0;
   int step = 1;
   if (sf < sb) {
     first = upperFront;
-    last = tf.countBelow(sb);
+    last = belowBack;
   } else if (sb < sf) {
-    first = tf.countBelow(sf) - 1;
-    last = tf.countAtOrBelow(sb) - 1;
+    first = belowFront - 1;
+    last = upperBack - 1;
     step = -1;
   }
-  if (first == last) return rule(front, tf.sample(sb), lengthWorld);
+  if (first == last) return rule(front, tf.sample(sb, upperBack), lengthWorld);
 
   const double invRange = 1.0 / (sb - sf);
   glm::dvec4 acc(0.0);

@@ -3,6 +3,8 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
@@ -216,6 +218,67 @@ TEST(BenchHarness, IsolatedPointsAreRecordedByTheChild) {
   ASSERT_EQ(records.size(), 1u);
   EXPECT_EQ(records[0].at("status"), "failed");
   EXPECT_NE(records[0].at("error").get<std::string>().find("bricks"), std::string::npos);
+}
+
+TEST(BenchHarness, PeerNamesAreValidated) {
+  const fs::path dir = test::scratchDir("bench");
+  const fs::path config = writeConfig(dir, R"({
+    "scenes": [{"name": "spx", "generator": "spx"}],
+    "points": [{"peer": "vtk-nope"}]
+  })");
+  const auto run = bench(config, dir / "out", "--dry-run");
+  EXPECT_EQ(run.exitCode, 1) << run.output;
+  EXPECT_NE(run.output.find("peer"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("vtk-zsweep"), std::string::npos) << run.output;
+}
+
+// The VTK peers (bench/peers/vtk_peer.py) on a small mesh and a small volume: recorded as skipped
+// where python3-vtk9 (or a display / xvfb-run) is missing, else their images must match the exact
+// reference. Bounds: the errors measured here (VTK 9.1, Mesa llvmpipe, 8-bit frame buffer) with
+// 1.5x margin. The projected-tetrahedra mapper integrates each tet in closed form, so its 0.0024
+// pins the camera and the transfer-function conventions (a half-pixel offset gives 7x more); the
+// others carry VTK's own errors (ZSWEEP 0.053 and the Bunyk ray caster 0.028 on this small mesh,
+// 0.010 and 0.006 on the real SPX at 96x80; fixed point 0.035 on a 24^3 volume).
+TEST(BenchHarness, VtkPeersMatchTheReferenceWhenInstalled) {
+  const fs::path dir = test::scratchDir("bench");
+  const fs::path config = writeConfig(dir, R"({
+    "warmup": 1, "repeats": 1,
+    "scenes": [{"name": "spx", "generator": "spx"},
+               {"name": "ml", "generator": "marschner-lobb", "n": 24}],
+    "options": {"size": "48x40", "threads": 1},
+    "experiments": [
+      {"name": "mesh", "scenes": ["spx"],
+       "points": [{"peer": "vtk-zsweep", "peer_integrator": "linear"},
+                  {"peer": "vtk-ug-raycast", "peer_integrator": "linear"},
+                  {"peer": "vtk-projected-tetrahedra"}]},
+      {"name": "volume", "scenes": ["ml"], "options": {"step": 0.25},
+       "points": [{"peer": "vtk-fixed-point"}]}
+    ]
+  })");
+  const fs::path out = dir / "out";
+  const auto run = bench(config, out, "");
+  ASSERT_EQ(run.exitCode, 0) << run.output;
+  const auto records = readJsonLines(out / "results.jsonl");
+  ASSERT_EQ(records.size(), 4u);
+  const std::map<std::string, double> kRmseBound = {{"vtk-zsweep", 0.08},
+                                                    {"vtk-ug-raycast", 0.045},
+                                                    {"vtk-projected-tetrahedra", 0.0036},
+                                                    {"vtk-fixed-point", 0.053}};
+  for (const auto& r : records) {
+    const std::string peer = r.at("settings").at("peer");
+    if (r.at("status") == "skipped") {
+      std::cout << peer << ": " << r.at("error").get<std::string>() << "\n";
+      continue;
+    }
+    ASSERT_EQ(r.at("status"), "ok") << r.dump();
+    EXPECT_EQ(r.at("params").at("method"), peer);
+    EXPECT_EQ(r.at("nonfinite_pixels"), 0);
+    ASSERT_TRUE(r.contains("accuracy")) << r.dump();
+    const double rmse = r.at("accuracy").at("rmse");
+    std::cout << peer << " (" << r.at("peer").at("mapper_class").get<std::string>() << "): rmse "
+              << rmse << ", max abs " << r.at("accuracy").at("max_abs") << "\n";
+    EXPECT_LT(rmse, kRmseBound.at(peer)) << peer;
+  }
 }
 
 }  // namespace
