@@ -9,8 +9,12 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(VF_WERROR "Treat warnings as errors" OFF)
 option(VF_SANITIZE "Build with ASan+UBSan" OFF)
 option(VF_TSAN "Build with ThreadSanitizer" OFF)
+option(VF_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; adds ASan+UBSan)" OFF)
 option(VF_BUILD_TESTS "Build the tests" ON)
 option(VF_BUILD_BENCH "Build the benchmarks" ON)
+# One ctest entry per test executable instead of one per test: a sanitizer build pays the
+# process start-up (shadow memory, shared libraries) once per file rather than once per test.
+option(VF_TEST_PER_EXECUTABLE "Register each test executable as a single ctest test" OFF)
 
 include(cmake/Dependencies.cmake)
 include(cmake/Warnings.cmake)

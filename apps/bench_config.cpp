@@ -177,13 +177,13 @@ std::vector<Setting> settingsAt(const Context& ctx, const Json& object, const st
 // Later settings replace earlier ones of the same key in place, so the application order of
 // the first mention stays (tiles before tile_size or after, as written).
 void overlay(std::vector<Setting>& base, const std::vector<Setting>& top) {
-  for (const auto& [key, value] : top) {
-    auto it =
-        std::find_if(base.begin(), base.end(), [&](const Setting& s) { return s.first == key; });
+  for (const Setting& setting : top) {
+    auto it = std::find_if(base.begin(), base.end(),
+                           [&](const Setting& s) { return s.first == setting.first; });
     if (it == base.end()) {
-      base.emplace_back(key, value);
+      base.push_back(setting);
     } else {
-      it->second = value;
+      it->second = setting.second;
     }
   }
 }

@@ -1,4 +1,5 @@
 // `volflow render`: scene -> data -> renderer -> image file(s), with optional run statistics.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -20,6 +21,7 @@
 #include "engine/error.h"
 #include "engine/flow_graph.h"
 #include "engine/image_io.h"
+#include "engine/memory_budget.h"
 #include "engine/renderer.h"
 #include "engine/scene.h"
 #include "engine/stats.h"
@@ -126,6 +128,23 @@ void writeTextAtomically(const std::filesystem::path& path, const std::string& t
   file.commit();
 }
 
+// The data, the method's setup (every "*_bytes" count it reports) and the frames held at once
+// against --max-memory, before any frame is rendered.
+void checkRenderBudget(const SceneData& data, const RunStats& setupStats, const Scene& scene,
+                       int framesHeld, std::size_t maxBytes) {
+  if (maxBytes == 0) return;
+  std::size_t bytes = 0;
+  if (data.mesh) bytes += data.mesh->bytes();
+  if (data.topology) bytes += data.topology->bytes();
+  if (data.volume) bytes += data.volume->bytes();
+  for (const auto& [name, count] : setupStats.counts) {
+    if (name.ends_with("_bytes") && count > 0) bytes += static_cast<std::size_t>(count);
+  }
+  bytes += static_cast<std::size_t>(framesHeld) * static_cast<std::size_t>(scene.widthPx) *
+           static_cast<std::size_t>(scene.heightPx) * sizeof(glm::vec4);
+  checkMemoryBudget(bytes, maxBytes, scene.sourceName + ": render (data, setup and images)");
+}
+
 void runRender(const RenderArgs& args) {
   if (args.frames < 1) throw UsageError("--frames must be at least 1");
   if (!std::isfinite(args.orbitDeg)) throw UsageError("--orbit must be a finite number of degrees");
@@ -147,6 +166,7 @@ void runRender(const RenderArgs& args) {
     scene.heightPx = h;
   }
   validateImageSize(scene.widthPx, scene.heightPx, scene.sourceName);
+  scene.render = options;  // the loader honours options.maxMemoryBytes
 
   const ThreadLimit threadLimit(options.threads);
   const Stopwatch loadWatch;
@@ -160,6 +180,7 @@ void runRender(const RenderArgs& args) {
   const Stopwatch setupWatch;
   const auto renderer = makeRenderer(data, options, setupStats);
   const double setupSeconds = setupWatch.seconds();
+  checkRenderBudget(data, setupStats, scene, std::min(args.frames, 3), options.maxMemoryBytes);
 
   const int frames = args.frames;
   std::vector<Camera> cameras;
@@ -291,6 +312,8 @@ void addRenderCommand(CLI::App& root) {
       {"--bricks", "bricks", "Brick grid for volumes, e.g. 2x2x2"},
       {"--step", "step", "Volume sample step in voxels"},
       {"--blend", "blend", "Brick blending schedule: pipeline | tree"},
+      {"--max-memory", "max_memory",
+       "Memory limit, e.g. 2G or 512M: loading and rendering refuse to need more"},
   };
   for (const Flag& f : kFlags) {
     const std::string key = f.key;

@@ -18,6 +18,14 @@ if(VF_SANITIZE)
                                                  -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(vf_sanitizers INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
+if(VF_FUZZ)
+  # libFuzzer's coverage instrumentation in every library the fuzz targets link, with ASan+UBSan
+  # (vptr off for the same oneTBB reason as above).
+  target_compile_options(vf_sanitizers INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                                                 -fno-sanitize=vptr -fno-omit-frame-pointer
+                                                 -fno-sanitize-recover=undefined)
+  target_link_options(vf_sanitizers INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr)
+endif()
 if(VF_TSAN)
   target_compile_options(vf_sanitizers INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
   target_link_options(vf_sanitizers INTERFACE -fsanitize=thread)

@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "datasets/header_text.h"
 #include "datasets/volume_decode.h"
 #include "datasets/volume_io.h"
 #include "engine/error.h"
@@ -18,40 +19,16 @@
 namespace vf {
 namespace {
 
+using detail::asciiLower;
 using detail::SampleType;
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
-    s.remove_suffix(1);
-  return s;
-}
-
-std::string lower(std::string_view s) {
-  std::string out(s);
-  std::transform(out.begin(), out.end(), out.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return out;
-}
-
-std::vector<std::string_view> tokens(std::string_view s) {
-  std::vector<std::string_view> out;
-  std::size_t i = 0;
-  while (i < s.size()) {
-    while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
-    std::size_t j = i;
-    while (j < s.size() && s[j] != ' ' && s[j] != '\t') ++j;
-    if (j > i) out.push_back(s.substr(i, j - i));
-    i = j;
-  }
-  return out;
-}
+using detail::splitBlanks;
+using detail::trimBlanks;
 
 template <typename T>
 std::vector<T> numbers(std::string_view value, const std::string& file, long long line,
                        const std::string& key) {
   std::vector<T> out;
-  for (std::string_view token : tokens(value)) {
+  for (std::string_view token : splitBlanks(value)) {
     if (!token.empty() && token.front() == '+') token.remove_prefix(1);
     T v{};
     const auto [ptr, ec] = std::from_chars(token.data(), token.data() + token.size(), v);
@@ -65,7 +42,7 @@ std::vector<T> numbers(std::string_view value, const std::string& file, long lon
 
 bool boolValue(std::string_view value, const std::string& file, long long line,
                const std::string& key) {
-  const std::string v = lower(trim(value));
+  const std::string v = asciiLower(trimBlanks(value));
   if (v == "true" || v == "1") return true;
   if (v == "false" || v == "0") return false;
   throwAtLine(file, line, key + " must be True or False, got '" + std::string(value) + "'");
@@ -118,7 +95,7 @@ MetaHeader parseHeader(std::string_view text, const std::string& file) {
   while (pos < text.size()) {
     const std::size_t newline = text.find('\n', pos);
     const std::size_t end = newline == std::string_view::npos ? text.size() : newline;
-    const std::string_view raw = trim(text.substr(pos, end - pos));
+    const std::string_view raw = trimBlanks(text.substr(pos, end - pos));
     pos = newline == std::string_view::npos ? text.size() : newline + 1;
     ++line;
     if (raw.empty()) continue;
@@ -126,10 +103,10 @@ MetaHeader parseHeader(std::string_view text, const std::string& file) {
     if (equals == std::string_view::npos) {
       throwAtLine(file, line, "expected 'Key = Value', got '" + std::string(raw) + "'");
     }
-    const std::string key(trim(raw.substr(0, equals)));
-    const std::string_view value = trim(raw.substr(equals + 1));
+    const std::string key(trimBlanks(raw.substr(0, equals)));
+    const std::string_view value = trimBlanks(raw.substr(equals + 1));
     if (key == "ObjectType") {
-      if (lower(value) != "image") {
+      if (asciiLower(value) != "image") {
         throwAtLine(file, line, "ObjectType '" + std::string(value) + "' is not an Image");
       }
     } else if (key == "NDims") {
@@ -237,7 +214,7 @@ Volume readMetaImageVolume(const std::filesystem::path& path) {
   }
   volume.sourceType = detail::closestScalarType(*h.type);
 
-  const auto words = tokens(h.dataFile);
+  const auto words = splitBlanks(h.dataFile);
   if (words[0] == "LIST" || (words.size() >= 4 && h.dataFile.find('%') != std::string::npos)) {
     throwAtLine(file, h.dataFileLine,
                 "ElementDataFile lists or numbered series are not supported (one file or LOCAL)");

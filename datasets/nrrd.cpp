@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "datasets/header_text.h"
 #include "datasets/volume_decode.h"
 #include "datasets/volume_io.h"
 #include "engine/error.h"
@@ -18,7 +19,10 @@
 namespace vf {
 namespace {
 
+using detail::asciiLower;
 using detail::SampleType;
+using detail::splitBlanks;
+using detail::trimBlanks;
 
 enum class NrrdEncoding { Raw, Gzip, Ascii, Hex };
 
@@ -55,33 +59,6 @@ struct NrrdHeader {
   bool endedByBlankLine = false;
 };
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
-    s.remove_suffix(1);
-  return s;
-}
-
-std::vector<std::string_view> tokens(std::string_view s) {
-  std::vector<std::string_view> out;
-  std::size_t i = 0;
-  while (i < s.size()) {
-    while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
-    std::size_t j = i;
-    while (j < s.size() && s[j] != ' ' && s[j] != '\t') ++j;
-    if (j > i) out.push_back(s.substr(i, j - i));
-    i = j;
-  }
-  return out;
-}
-
-std::string lower(std::string_view s) {
-  std::string out(s);
-  std::transform(out.begin(), out.end(), out.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return out;
-}
-
 bool parseInteger(std::string_view s, long long& value) {
   if (!s.empty() && s.front() == '+') s.remove_prefix(1);
   const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
@@ -90,7 +67,7 @@ bool parseInteger(std::string_view s, long long& value) {
 
 bool parseReal(std::string_view s, double& value) {
   if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  const std::string text = lower(s);
+  const std::string text = asciiLower(s);
   if (text == "nan") {
     value = std::nan("");
     return true;
@@ -102,7 +79,7 @@ bool parseReal(std::string_view s, double& value) {
 long long integerField(std::string_view value, const std::string& file, long long line,
                        std::string_view field) {
   long long n = 0;
-  if (!parseInteger(trim(value), n)) {
+  if (!parseInteger(trimBlanks(value), n)) {
     throwAtLine(file, line,
                 "'" + std::string(field) + "' needs an integer, got '" + std::string(value) + "'");
   }
@@ -170,7 +147,7 @@ bool parseVector(std::string_view s, std::size_t& pos, std::vector<double>& out)
   while (true) {
     const std::size_t comma = inside.find(',');
     double v = 0.0;
-    if (!parseReal(trim(inside.substr(0, comma)), v)) return false;
+    if (!parseReal(trimBlanks(inside.substr(0, comma)), v)) return false;
     out.push_back(v);
     if (comma == std::string_view::npos) break;
     inside.remove_prefix(comma + 1);
@@ -205,14 +182,15 @@ void parseField(NrrdHeader& h, const std::string& field, std::string_view value,
     h.dimension = static_cast<int>(d);
     h.dimensionLine = line;
   } else if (field == "type") {
-    h.typeName = lower(trim(value));
+    h.typeName = asciiLower(trimBlanks(value));
     h.type = sampleTypeFromName(h.typeName);
-    if (!h.type) throwAtLine(file, line, "unsupported type '" + std::string(trim(value)) + "'");
+    if (!h.type)
+      throwAtLine(file, line, "unsupported type '" + std::string(trimBlanks(value)) + "'");
     h.typeLine = line;
   } else if (field == "sizes") {
     needDimension();
     h.sizes.clear();
-    for (auto token : tokens(value)) {
+    for (auto token : splitBlanks(value)) {
       long long n = 0;
       if (!parseInteger(token, n)) {
         throwAtLine(file, line, "bad size '" + std::string(token) + "'");
@@ -229,7 +207,7 @@ void parseField(NrrdHeader& h, const std::string& field, std::string_view value,
     needDimension();
     if (h.haveDirections) throwAtLine(file, line, "both 'spacings' and 'space directions'");
     h.spacings.clear();
-    for (auto token : tokens(value)) {
+    for (auto token : splitBlanks(value)) {
       double s = 0.0;
       if (!parseReal(token, s)) throwAtLine(file, line, "bad spacing '" + std::string(token) + "'");
       h.spacings.push_back(std::isnan(s) ? 1.0 : std::fabs(s));
@@ -273,7 +251,7 @@ void parseField(NrrdHeader& h, const std::string& field, std::string_view value,
   } else if (field == "space origin") {
     std::size_t pos = 0;
     std::vector<double> v;
-    const std::string_view t = trim(value);
+    const std::string_view t = trimBlanks(value);
     if (!parseVector(t, pos, v) || v.empty() || v.size() > 3) {
       throwAtLine(file, line, "bad 'space origin' (expected (x,y,z))");
     }
@@ -282,7 +260,7 @@ void parseField(NrrdHeader& h, const std::string& field, std::string_view value,
       h.origin[static_cast<int>(i)] = v[i];
     }
   } else if (field == "endian") {
-    const std::string e = lower(trim(value));
+    const std::string e = asciiLower(trimBlanks(value));
     if (e == "little") {
       h.bigEndian = false;
     } else if (e == "big") {
@@ -291,7 +269,7 @@ void parseField(NrrdHeader& h, const std::string& field, std::string_view value,
       throwAtLine(file, line, "endian must be little or big, got '" + std::string(value) + "'");
     }
   } else if (field == "encoding") {
-    const std::string e = lower(trim(value));
+    const std::string e = asciiLower(trimBlanks(value));
     if (e == "raw") {
       h.encoding = NrrdEncoding::Raw;
     } else if (e == "gzip" || e == "gz") {
@@ -301,13 +279,13 @@ void parseField(NrrdHeader& h, const std::string& field, std::string_view value,
     } else if (e == "hex") {
       h.encoding = NrrdEncoding::Hex;
     } else {
-      throwAtLine(
-          file, line,
-          "unsupported encoding '" + std::string(trim(value)) + "' (raw, gzip, ascii and hex are)");
+      throwAtLine(file, line,
+                  "unsupported encoding '" + std::string(trimBlanks(value)) +
+                      "' (raw, gzip, ascii and hex are)");
     }
     h.encodingLine = line;
   } else if (field == "data file" || field == "datafile") {
-    h.dataFile = std::string(trim(value));
+    h.dataFile = std::string(trimBlanks(value));
     h.dataFileLine = line;
     if (h.dataFile.empty()) throwAtLine(file, line, "empty 'data file'");
   } else if (field == "line skip" || field == "lineskip") {
@@ -319,7 +297,7 @@ void parseField(NrrdHeader& h, const std::string& field, std::string_view value,
     if (h.byteSkip < -1) throwAtLine(file, line, "'byte skip' must be -1 or at least 0");
     h.byteSkipLine = line;
   } else if (field == "content") {
-    h.content = std::string(trim(value));
+    h.content = std::string(trimBlanks(value));
   } else if (!isIgnoredField(field)) {
     throwAtLine(file, line, "unknown field '" + field + "'");
   }
@@ -348,7 +326,7 @@ NrrdHeader parseHeader(std::string_view text, const std::string& file) {
       break;
     }
     if (inList) {
-      const std::string_view name = trim(raw);
+      const std::string_view name = trimBlanks(raw);
       if (!name.empty()) h.listFiles.emplace_back(name);
       continue;
     }
@@ -358,10 +336,10 @@ NrrdHeader parseHeader(std::string_view text, const std::string& file) {
     if (colon == std::string_view::npos) {
       throwAtLine(file, line, "expected 'field: value', got '" + std::string(raw) + "'");
     }
-    const std::string field = lower(trim(raw.substr(0, colon)));
+    const std::string field = asciiLower(trimBlanks(raw.substr(0, colon)));
     parseField(h, field, raw.substr(colon + 2), file, line);
     if ((field == "data file" || field == "datafile")) {
-      const auto words = tokens(h.dataFile);
+      const auto words = splitBlanks(h.dataFile);
       if (!words.empty() && words[0] == "LIST") inList = true;
     }
   }
@@ -394,7 +372,7 @@ FilePlan planFiles(const NrrdHeader& h, const std::filesystem::path& headerPath,
     const std::filesystem::path p{std::string(name)};
     return p.is_absolute() ? p : base / p;
   };
-  const auto words = tokens(h.dataFile);
+  const auto words = splitBlanks(h.dataFile);
   long long subdim = h.dimension - 1;
   bool multiple = false;
   if (words[0] == "LIST") {

@@ -13,6 +13,7 @@
 #include "datasets/mesh_io.h"
 #include "datasets/volume_io.h"
 #include "engine/error.h"
+#include "engine/memory_budget.h"
 
 namespace vf {
 namespace {
@@ -56,6 +57,11 @@ SceneData meshSceneData(TetMesh mesh, const Scene& scene) {
     // TetMesh::field names the key; the scene names the file it came from.
     throw DataError(scene.sourceName + ": " + e.what());
   }
+  checkMemoryBudget(
+      shared->bytes() + estimatedTopologyBytes(shared->tetCount(), shared->vertexCount()),
+      scene.render.maxMemoryBytes,
+      (scene.meshPath.empty() ? scene.sourceName : scene.meshPath.string()) +
+          " (mesh and topology)");
   data.topology = std::make_shared<const MeshTopology>(buildTopology(*shared));
   data.bounds = meshBounds(*shared);
   data.mesh = std::move(shared);
@@ -68,10 +74,20 @@ SceneData meshSceneData(TetMesh mesh, const Scene& scene) {
   return data;
 }
 
+// A reader holds at least the file's bytes at some point (whole-file reads, or the data range
+// before decoding), so a file larger than the limit is refused before it is read.
+void checkFileFitsBudget(const std::filesystem::path& path, std::size_t maxBytes) {
+  std::error_code error;
+  const std::uintmax_t size = std::filesystem::file_size(path, error);
+  if (!error) checkMemoryBudget(static_cast<std::size_t>(size), maxBytes, path.string());
+}
+
 }  // namespace
 
 SceneData loadSceneData(const Scene& scene) {
+  const std::size_t maxBytes = scene.render.maxMemoryBytes;
   if (!scene.meshPath.empty()) {
+    checkFileFitsBudget(scene.meshPath, maxBytes);
     MeshReadOptions options;
     if (!scene.field.empty()) options.plot3dField = scene.field;
     return meshSceneData(readMesh(scene.meshPath, options), scene);
@@ -79,7 +95,9 @@ SceneData loadSceneData(const Scene& scene) {
   if (scene.volumePath.empty()) {
     throw DataError(scene.sourceName + ": the scene names neither a mesh nor a volume");
   }
+  checkFileFitsBudget(scene.volumePath, maxBytes);
   auto volume = std::make_shared<const Volume>(readVolume(scene.volumePath));
+  checkMemoryBudget(volume->bytes(), maxBytes, scene.volumePath.string() + " (voxels)");
   if (!scene.field.empty() && scene.field != volume->fieldName) {
     throwAtKey(scene.sourceName, "field",
                "no field named '" + scene.field + "' (have: " + volume->fieldName + ")");

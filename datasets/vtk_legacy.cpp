@@ -139,15 +139,7 @@ class LegacyReader {
                                         std::to_string(positions.size()));
         }
         readAttributes(static_cast<std::size_t>(count), &fields);
-      } else if (keyword == "cell_data") {
-        const long long count = readCount("CELL_DATA count");
-        in_.endLine("the CELL_DATA count");
-        readAttributes(static_cast<std::size_t>(count), nullptr);
-      } else if (keyword == "field") {
-        readField(0, nullptr);
-      } else if (keyword == "metadata") {
-        skipMetadata();
-      } else {
+      } else if (!skipIgnoredSection(keyword)) {
         in_.failAt(keywordOffset,
                    "unknown keyword '" + keyword.substr(0, 40) + "' in an UNSTRUCTURED_GRID");
       }
@@ -236,15 +228,7 @@ class LegacyReader {
                                         std::to_string(voxelCount));
         }
         readAttributes(voxelCount, &fields, fields.empty() ? &sample : nullptr);
-      } else if (keyword == "cell_data") {
-        const long long count = readCount("CELL_DATA count");
-        in_.endLine("the CELL_DATA count");
-        readAttributes(static_cast<std::size_t>(count), nullptr);
-      } else if (keyword == "field") {
-        readField(0, nullptr);
-      } else if (keyword == "metadata") {
-        skipMetadata();
-      } else {
+      } else if (!skipIgnoredSection(keyword)) {
         in_.failAt(keywordOffset,
                    "unknown keyword '" + keyword.substr(0, 40) + "' in STRUCTURED_POINTS");
       }
@@ -451,6 +435,23 @@ class LegacyReader {
       in_.failAt(cellsOffset_, "CELLS size " + std::to_string(second) + " but the " +
                                    std::to_string(first) + " cells use " + std::to_string(pos));
     }
+  }
+
+  // Reads past the sections that both dataset kinds allow and volflow does not use (cell data,
+  // field data, metadata); false when the keyword is none of them.
+  bool skipIgnoredSection(const std::string& keyword) {
+    if (keyword == "cell_data") {
+      const long long count = readCount("CELL_DATA count");
+      in_.endLine("the CELL_DATA count");
+      readAttributes(static_cast<std::size_t>(count), nullptr);
+    } else if (keyword == "field") {
+      readField(0, nullptr);
+    } else if (keyword == "metadata") {
+      skipMetadata();
+    } else {
+      return false;
+    }
+    return true;
   }
 
   // Skips "METADATA" blocks (VTK 5 writes them after arrays): lines up to a blank one.

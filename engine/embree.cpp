@@ -5,9 +5,16 @@
 #include <algorithm>
 #include <atomic>
 #include <cstring>
+#include <limits>
 #include <mutex>
+#include <new>
 #include <thread>
 #include <unordered_map>
+#include <utility>
+
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_reduce.h>
+#include <glm/common.hpp>
 
 #include "engine/stats.h"
 
@@ -327,6 +334,225 @@ void EmbreeFaceScene::allHits(std::span<const FaceRay> rays,
     intersectPacket<16, RTCRayHit16>(impl_->scene, rays, context);
   }
   for (auto& h : hits) sortHits(h, mayRepeatHits_);
+}
+
+namespace {
+
+// The tree as Embree's builder leaves it: nodes in memory from rtcThreadLocalAlloc, owned by
+// the RTCBVH, read once by flattenBvh.
+struct BuildNode {
+  bool leaf;
+  unsigned count;
+};
+
+struct BuildInner {
+  BuildNode head;
+  BuildNode* children[8];
+  RTCBounds bounds[8];
+};
+
+// A leaf is a BuildNode followed by its count face ids.
+const int32_t* leafFaces(const BuildNode* leaf) {
+  return reinterpret_cast<const int32_t*>(leaf + 1);
+}
+
+struct BuildContext {
+  const TetMesh* mesh;
+  const MeshTopology* topology;
+};
+
+void* createInner(RTCThreadLocalAllocator alloc, unsigned childCount, void*) {
+  void* memory = rtcThreadLocalAlloc(alloc, sizeof(BuildInner), alignof(BuildInner));
+  if (memory == nullptr) return nullptr;
+  auto* node = new (memory) BuildInner{};
+  node->head = {false, childCount};
+  return node;
+}
+
+void setChildren(void* nodePtr, void** children, unsigned childCount, void*) {
+  auto* node = static_cast<BuildInner*>(nodePtr);
+  for (unsigned i = 0; i < childCount; ++i)
+    node->children[i] = static_cast<BuildNode*>(children[i]);
+}
+
+void setBounds(void* nodePtr, const RTCBounds** bounds, unsigned childCount, void*) {
+  auto* node = static_cast<BuildInner*>(nodePtr);
+  for (unsigned i = 0; i < childCount; ++i) node->bounds[i] = *bounds[i];
+}
+
+void* createLeaf(RTCThreadLocalAllocator alloc, const RTCBuildPrimitive* prims, size_t count,
+                 void*) {
+  void* memory =
+      rtcThreadLocalAlloc(alloc, sizeof(BuildNode) + count * sizeof(int32_t), alignof(BuildNode));
+  if (memory == nullptr) return nullptr;
+  auto* node = new (memory) BuildNode{true, static_cast<unsigned>(count)};
+  auto* faces = reinterpret_cast<int32_t*>(node + 1);
+  for (std::size_t i = 0; i < count; ++i) faces[i] = static_cast<int32_t>(prims[i].primID);
+  return node;
+}
+
+// Spatial split of a face's reference: the bounds of the triangle's parts on either side of the
+// plane, each cut to the reference's current bounds (which may already be a piece of it).
+void splitFace(const RTCBuildPrimitive* prim, unsigned dim, float position, RTCBounds* left,
+               RTCBounds* right, void* user) {
+  const auto& context = *static_cast<const BuildContext*>(user);
+  const TriFace& face = context.topology->faces[prim->primID];
+  glm::vec3 leftLo(std::numeric_limits<float>::infinity()), leftHi(-leftLo);
+  glm::vec3 rightLo = leftLo, rightHi = leftHi;
+  const auto grow = [](glm::vec3& lo, glm::vec3& hi, const glm::vec3& p) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  };
+  for (int k = 0; k < 3; ++k) {
+    const glm::vec3& a = context.mesh->positions[face[k]];
+    const glm::vec3& b = context.mesh->positions[face[(k + 1) % 3]];
+    if (a[dim] <= position) grow(leftLo, leftHi, a);
+    if (a[dim] >= position) grow(rightLo, rightHi, a);
+    if ((a[dim] < position && position < b[dim]) || (b[dim] < position && position < a[dim])) {
+      const float t = (position - a[dim]) / (b[dim] - a[dim]);
+      glm::vec3 p = a + t * (b - a);
+      p[dim] = position;
+      grow(leftLo, leftHi, p);
+      grow(rightLo, rightHi, p);
+    }
+  }
+  const glm::vec3 lo(prim->lower_x, prim->lower_y, prim->lower_z);
+  const glm::vec3 hi(prim->upper_x, prim->upper_y, prim->upper_z);
+  // The interpolated crossing may be off by an ulp: the cut is kept at least as wide as the
+  // plane's side of the reference, so no part of the face falls outside both halves.
+  leftHi[dim] = std::max(leftHi[dim], position);
+  rightLo[dim] = std::min(rightLo[dim], position);
+  leftLo = glm::max(leftLo, lo);
+  leftHi = glm::min(leftHi, hi);
+  rightLo = glm::max(rightLo, lo);
+  rightHi = glm::min(rightHi, hi);
+  leftHi[dim] = std::min(leftHi[dim], position);
+  rightLo[dim] = std::max(rightLo[dim], position);
+  *left = RTCBounds{leftLo.x, leftLo.y, leftLo.z, 0.0f, leftHi.x, leftHi.y, leftHi.z, 0.0f};
+  *right = RTCBounds{rightLo.x, rightLo.y, rightLo.z, 0.0f, rightHi.x, rightHi.y, rightHi.z, 0.0f};
+}
+
+void flattenBvh(const BuildNode* root, const glm::vec3& rootLo, const glm::vec3& rootHi,
+                FaceBvh& out) {
+  struct Pending {
+    const BuildNode* node;
+    int32_t slot;
+    int depth;
+  };
+  out.nodes.push_back(FaceBvh::Node{rootLo, rootHi, 0, 0, true});
+  std::vector<Pending> stack{{root, 0, 0}};
+  while (!stack.empty()) {
+    const Pending p = stack.back();
+    stack.pop_back();
+    out.depth = std::max(out.depth, p.depth);
+    if (p.node->leaf) {
+      FaceBvh::Node& node = out.nodes[p.slot];
+      node.leaf = true;
+      node.first = static_cast<int32_t>(out.faces.size());
+      node.count = static_cast<uint16_t>(p.node->count);
+      const int32_t* faces = leafFaces(p.node);
+      out.faces.insert(out.faces.end(), faces, faces + p.node->count);
+      ++out.leaves;
+      continue;
+    }
+    const auto* inner = reinterpret_cast<const BuildInner*>(p.node);
+    const auto first = static_cast<int32_t>(out.nodes.size());
+    out.nodes[p.slot].leaf = false;
+    out.nodes[p.slot].first = first;
+    out.nodes[p.slot].count = static_cast<uint16_t>(inner->head.count);
+    for (unsigned i = 0; i < inner->head.count; ++i) {
+      const RTCBounds& b = inner->bounds[i];
+      out.nodes.push_back(FaceBvh::Node{glm::vec3(b.lower_x, b.lower_y, b.lower_z),
+                                        glm::vec3(b.upper_x, b.upper_y, b.upper_z), 0, 0, true});
+    }
+    for (unsigned i = 0; i < inner->head.count; ++i) {
+      stack.push_back({inner->children[i], first + static_cast<int32_t>(i), p.depth + 1});
+    }
+  }
+}
+
+}  // namespace
+
+FaceBvh buildFaceBvh(const EmbreeDevice& device, const TetMesh& mesh, const MeshTopology& topology,
+                     const FaceBvhOptions& options) {
+  if (options.maxLeafSize < 1 || options.maxLeafSize > RTC_BUILD_MAX_PRIMITIVES_PER_LEAF) {
+    throw UsageError("face BVH: leaf size " + std::to_string(options.maxLeafSize) +
+                     " is outside [1, " + std::to_string(RTC_BUILD_MAX_PRIMITIVES_PER_LEAF) + "]");
+  }
+  if (options.maxBranchingFactor < 2 || options.maxBranchingFactor > 8) {
+    throw UsageError("face BVH: branching factor " + std::to_string(options.maxBranchingFactor) +
+                     " is outside [2, 8]");
+  }
+  FaceBvh out;
+  const std::size_t faceCount = topology.faces.size();
+  if (faceCount == 0) return out;
+  const bool spatialSplits = options.quality == BvhQuality::High;
+  out.mayRepeatFaces = spatialSplits;
+
+  // Spatial splits need room for the extra references they create.
+  const std::size_t capacity = spatialSplits ? faceCount + faceCount / 16 : faceCount;
+  std::vector<RTCBuildPrimitive> prims(capacity);
+  const auto bounds = oneapi::tbb::parallel_reduce(
+      oneapi::tbb::blocked_range<std::size_t>(0, faceCount, 4096),
+      std::pair<glm::vec3, glm::vec3>(glm::vec3(std::numeric_limits<float>::infinity()),
+                                      glm::vec3(-std::numeric_limits<float>::infinity())),
+      [&](const oneapi::tbb::blocked_range<std::size_t>& r, std::pair<glm::vec3, glm::vec3> box) {
+        for (std::size_t f = r.begin(); f < r.end(); ++f) {
+          const TriFace& t = topology.faces[f];
+          glm::vec3 lo = mesh.positions[t[0]], hi = lo;
+          for (int k = 1; k < 3; ++k) {
+            lo = glm::min(lo, mesh.positions[t[k]]);
+            hi = glm::max(hi, mesh.positions[t[k]]);
+          }
+          prims[f] =
+              RTCBuildPrimitive{lo.x, lo.y, lo.z, 0u, hi.x, hi.y, hi.z, static_cast<unsigned>(f)};
+          box.first = glm::min(box.first, lo);
+          box.second = glm::max(box.second, hi);
+        }
+        return box;
+      },
+      [](const std::pair<glm::vec3, glm::vec3>& a, const std::pair<glm::vec3, glm::vec3>& b) {
+        return std::pair<glm::vec3, glm::vec3>(glm::min(a.first, b.first),
+                                               glm::max(a.second, b.second));
+      });
+
+  EmbreeDevice::Impl& dev = *device.impl();
+  const long long bytesBefore = dev.allocatedBytes.load();
+  RTCBVH bvh = rtcNewBVH(dev.device);
+  dev.check("rtcNewBVH");
+  struct Release {
+    RTCBVH bvh;
+    ~Release() { rtcReleaseBVH(bvh); }
+  } release{bvh};
+
+  BuildContext context{&mesh, &topology};
+  RTCBuildArguments args = rtcDefaultBuildArguments();
+  args.byteSize = sizeof(args);
+  args.buildQuality = toEmbree(options.quality);
+  args.maxBranchingFactor = static_cast<unsigned>(options.maxBranchingFactor);
+  args.maxLeafSize = static_cast<unsigned>(options.maxLeafSize);
+  args.minLeafSize = static_cast<unsigned>(std::clamp(options.minLeafSize, 1, options.maxLeafSize));
+  args.traversalCost = 1.0f;
+  args.intersectionCost = options.faceCost;
+  args.bvh = bvh;
+  args.primitives = prims.data();
+  args.primitiveCount = faceCount;
+  args.primitiveArrayCapacity = capacity;
+  args.createNode = createInner;
+  args.setNodeChildren = setChildren;
+  args.setNodeBounds = setBounds;
+  args.createLeaf = createLeaf;
+  args.splitPrimitive = spatialSplits ? splitFace : nullptr;
+  args.userPtr = &context;
+  const auto* root = static_cast<const BuildNode*>(rtcBuildBVH(&args));
+  dev.check("rtcBuildBVH");
+  if (root == nullptr) throw EmbreeError("embree: rtcBuildBVH: returned no tree");
+  out.builderBytes =
+      static_cast<std::size_t>(std::max(0LL, dev.allocatedBytes.load() - bytesBefore));
+  flattenBvh(root, bounds.first, bounds.second, out);
+  out.nodes.shrink_to_fit();
+  out.faces.shrink_to_fit();
+  return out;
 }
 
 }  // namespace vf

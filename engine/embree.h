@@ -4,9 +4,8 @@
 //
 // Contents: a device (errors that Embree reports through its error callback are raised as
 // EmbreeError by the wrapper call that caused them), and a triangle scene over the unique faces of
-// a tetrahedral mesh with an all-hits ray query. Further Embree-backed structures (the
-// rtcBuildBVH face index of the spatial-index issue) belong in this file as well, built on the
-// same device.
+// a tetrahedral mesh with an all-hits ray query, and the rtcBuildBVH face hierarchy behind the
+// `bvh` spatial index (buildFaceBvh), built on the same device.
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -105,5 +104,42 @@ class EmbreeFaceScene {
   std::size_t bytes_ = 0;
   bool mayRepeatHits_ = false;  // spatial splits let Embree report one face more than once
 };
+
+// How buildFaceBvh builds: Embree's quality (low: Morton, medium: binned SAH, high: binned SAH
+// with spatial splits, which may list a face in several leaves) and the tree's shape.
+// The defaults suit the tile query: listing a face costs a bit in a bitmap, much less than a
+// node's shaft test, so leaves are large (measured in bench/index_bench.cpp on SPX x64).
+struct FaceBvhOptions {
+  BvhQuality quality = BvhQuality::Medium;
+  int maxLeafSize = 32;        // faces per leaf, 1..32 (Embree's RTC_BUILD_MAX_PRIMITIVES_PER_LEAF)
+  int minLeafSize = 16;        // nodes of at most this many faces become leaves
+  int maxBranchingFactor = 4;  // children per inner node, 2..8
+  // SAH cost of listing one face in a leaf, relative to testing one node's box.
+  float faceCost = 0.25f;
+};
+
+// A bounding volume hierarchy over the faces of a tetrahedral mesh, built by Embree's
+// rtcBuildBVH with volflow's own node and leaf callbacks, then flattened into plain arrays.
+// Node 0 is the root; an inner node's children are consecutive. Every point of a face lies in
+// the box of some leaf that lists the face, and every node's box contains its children's boxes.
+struct FaceBvh {
+  struct Node {
+    glm::vec3 lo{0.0f}, hi{0.0f};
+    int32_t first = 0;   // inner: index of the first child; leaf: offset into faces
+    uint16_t count = 0;  // inner: number of children; leaf: number of faces
+    bool leaf = true;
+  };
+  std::vector<Node> nodes;     // empty for a mesh without faces
+  std::vector<int32_t> faces;  // face ids, leaf by leaf
+  int depth = 0;               // edges from the root to the deepest leaf
+  std::size_t leaves = 0;
+  std::size_t builderBytes = 0;  // bytes Embree held for the built tree before flattening
+  bool mayRepeatFaces = false;   // spatial splits: a face may be listed by several leaves
+};
+
+// Builds the hierarchy over the faces' bounding boxes in parallel (with the calling arena's
+// threads). Throws UsageError for options out of range and EmbreeError when Embree fails.
+FaceBvh buildFaceBvh(const EmbreeDevice& device, const TetMesh& mesh, const MeshTopology& topology,
+                     const FaceBvhOptions& options);
 
 }  // namespace vf

@@ -13,6 +13,30 @@ namespace {
 
 namespace flow = oneapi::tbb::flow;
 
+// Debian's libtbb is not built with ThreadSanitizer, so the hand-overs inside it (task spawn,
+// wait_for_all) are invisible to TSan and every access across them would be reported. Under TSan
+// the graph states them: the main thread publishes the graph before activating it, each body
+// acquires at its start and publishes at its end, and the main thread acquires after the wait.
+// Outside TSan these are no-ops.
+#if defined(__has_feature)
+#if __has_feature(thread_sanitizer) && !defined(__SANITIZE_THREAD__)
+#define __SANITIZE_THREAD__ 1
+#endif
+#endif
+#if defined(__SANITIZE_THREAD__)
+extern "C" void __tsan_acquire(void* address);
+extern "C" void __tsan_release(void* address);
+void tsanAcquire(void* address) {
+  __tsan_acquire(address);
+}
+void tsanRelease(void* address) {
+  __tsan_release(address);
+}
+#else
+void tsanAcquire(void*) {}
+void tsanRelease(void*) {}
+#endif
+
 struct ThreadTimes {
   int index = -1;
   std::vector<double> stageSeconds;
@@ -35,12 +59,13 @@ void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
   std::vector<double> itemSeconds(recordItems ? itemCount : 0, 0.0);
 
   std::size_t next = 0;
+  void* const handOver = &graph;
   flow::input_node<std::size_t> source(graph, [&](oneapi::tbb::flow_control& control) {
-    if (next >= itemCount) {
-      control.stop();
-      return std::size_t{0};
-    }
-    return next++;
+    tsanAcquire(handOver);
+    const std::size_t item = next < itemCount ? next++ : itemCount;
+    tsanRelease(handOver);
+    if (item == itemCount) control.stop();
+    return item == itemCount ? std::size_t{0} : item;
   });
 
   std::vector<std::unique_ptr<flow::function_node<std::size_t, std::size_t>>> nodes;
@@ -65,6 +90,7 @@ void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
     nodes.push_back(std::make_unique<flow::function_node<std::size_t, std::size_t>>(
         graph, concurrency, [&, s](std::size_t item) {
           if (context.is_group_execution_cancelled()) return item;
+          tsanAcquire(handOver);
           ThreadTimes& local = times.local();
           if (local.index < 0) {
             local.index = std::max(0, oneapi::tbb::this_task_arena::current_thread_index());
@@ -82,6 +108,7 @@ void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
           local.stageSeconds[s] += elapsed;
           local.busySeconds += elapsed;
           if (!itemSeconds.empty()) itemSeconds[item] += elapsed;
+          tsanRelease(handOver);
           return item;
         }));
     flow::make_edge(*tail, *nodes.back());
@@ -94,8 +121,10 @@ void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
     flow::make_edge(*done, limiter->decrementer());
   }
 
+  tsanRelease(handOver);
   source.activate();
   graph.wait_for_all();
+  tsanAcquire(handOver);
   if (firstError) std::rethrow_exception(firstError);
 
   if (stats == nullptr) return;

@@ -1,5 +1,6 @@
 #pragma once
 // Typed render options. Strings become enums only in render_options.cpp (the config boundary).
+#include <cstddef>
 #include <string>
 #include <string_view>
 
@@ -37,13 +38,14 @@ struct RenderOptions {
   int bricksX = 2, bricksY = 2, bricksZ = 2;
   double stepVoxels = 1.0;  // volume sample step in voxels
   BlendSchedule blend = BlendSchedule::Pipeline;
-  bool brickHalo = true;  // debug switch for the stability tests
+  bool brickHalo = true;           // debug switch for the stability tests
+  std::size_t maxMemoryBytes = 0;  // max_memory: loaders and renderers refuse more (0: no limit)
 };
 
 // Set one option from its textual key and value (scene "render" keys and CLI flags share these
 // names: method, index, integrator, tiles "16x16", tile_size, threads, early_compositing,
 // early_termination, bricks "2x2x2", step, blend, bvh_quality, octree_leaf_capacity,
-// octree_max_depth, partial_table_size, preintegrated_table_size, brick_halo).
+// octree_max_depth, partial_table_size, preintegrated_table_size, brick_halo, max_memory "2G").
 // Throws DataError "<where>: key '<key>': ..." for an unknown key or a bad value.
 void setRenderOption(RenderOptions& options, std::string_view key, std::string_view value,
                      const std::string& where);

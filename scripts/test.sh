@@ -5,16 +5,22 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 jobs="$(nproc)"
+stage_start=$SECONDS
+stage_done() { echo "-- $1: $((SECONDS - stage_start)) s"; stage_start=$SECONDS; }
 
 echo "== clang-format"
 files=$(git ls-files '*.cpp' '*.h' 2>/dev/null || find engine passes datasets apps tests bench -name '*.cpp' -o -name '*.h')
 clang-format --dry-run --Werror $files
 
+stage_done "install and format"
+
 echo "== build (ci preset: Release, -Werror)"
 cmake --preset ci
 cmake --build --preset ci -j"$jobs"
+stage_done "ci build"
 echo "== tests (ci)"
 ctest --preset ci -j"$jobs"
+stage_done "ci tests"
 
 echo "== bench smoke (bench/configs/quick.json)"
 rm -rf build/ci/bench-quick
@@ -26,17 +32,39 @@ assert rows and all(r["status"] == "ok" for r in rows), "bench smoke: a run fail
 assert len(list(csv.DictReader(open("build/ci/bench-quick/results.csv")))) == len(rows)
 print(f"bench smoke: {len(rows)} runs parsed")
 PY
+stage_done "bench smoke"
 
 echo "== build (asan-ubsan)"
 cmake --preset asan-ubsan
 cmake --build --preset asan-ubsan -j"$jobs"
-echo "== tests (asan-ubsan, unit + integration + conformance + stability, no slow)"
-# VF_ASAN_ADVISORY=1 reports sanitizer failures without failing the run; set only while a first
-# full sanitizer pass over new code is pending (see README "Status").
-if ! ctest --preset asan-ubsan -j"$jobs"; then
-  if [ "${VF_ASAN_ADVISORY:-0}" = "1" ]; then
-    echo "ASAN/UBSAN STAGE FAILED (advisory for this submission: VF_ASAN_ADVISORY=1)"
-  else
+stage_done "asan-ubsan build"
+echo "== tests (asan-ubsan: every test file, tests named *Slow* excluded)"
+ctest --preset asan-ubsan -j"$jobs"
+stage_done "asan-ubsan tests"
+
+echo "== ThreadSanitizer (the flow-graph runtime; tests/tsan.supp explains the suppressions)"
+cmake --preset tsan
+cmake --build --preset tsan -j"$jobs" --target flow_graph_test
+TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=66" \
+  ./build/tsan/tests/flow_graph_test --gtest_repeat=3
+stage_done "tsan"
+
+echo "== libFuzzer (clang): each target briefly, on top of the seeds and regression inputs"
+fuzzers="off vtk_legacy vtk_xml plot3d nrrd metaimage slc raw_volume scene"
+cmake --preset fuzz
+cmake --build --preset fuzz -j"$jobs" --target $(for f in $fuzzers; do printf '%s_fuzz ' "$f"; done)
+for f in $fuzzers; do
+  scratch="$(mktemp -d)"
+  seeds=(tests/fuzz/corpus/"$f")
+  [ -d tests/fuzz/regressions/"$f" ] && seeds+=(tests/fuzz/regressions/"$f")
+  if ! out="$(./build/fuzz/tests/fuzz/"$f"_fuzz -max_total_time="${VF_FUZZ_SECONDS:-5}" \
+      -rss_limit_mb=2048 -timeout=10 -max_len=4096 -artifact_prefix="$scratch/" \
+      "$scratch" "${seeds[@]}" 2>&1)"; then
+    echo "$out" | tail -60
+    echo "fuzzer $f failed; the input is in $scratch (add it to tests/fuzz/regressions/$f/)"
     exit 1
   fi
-fi
+  echo "$f: $(echo "$out" | grep -E '^#[0-9]+' | tail -1)"
+  rm -rf "$scratch"
+done
+stage_done "fuzz"

@@ -13,8 +13,20 @@ foreach(source ${VF_TEST_SOURCES})
   get_filename_component(group ${dir} NAME)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE vf_test_support GTest::gtest_main)
-  add_dependencies(${name} volflow)
+  # Only the tests that run the volflow command wait for it, so that a subset of tests (the
+  # ThreadSanitizer stage) builds without the application.
+  file(READ ${source} test_text)
+  string(FIND "${test_text}" "runVolflow" runs_volflow)
+  if(NOT runs_volflow EQUAL -1)
+    add_dependencies(${name} volflow)
+  endif()
   vf_target_defaults(${name})
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                       PROPERTIES LABELS ${group} TIMEOUT 600)
+  if(VF_TEST_PER_EXECUTABLE)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES LABELS ${group} TIMEOUT 900)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS ${group} TIMEOUT 600)
+  endif()
 endforeach()
+add_subdirectory(fuzz)

@@ -2,6 +2,7 @@
 // the interval between two consecutive groups is integrated in the cell that has a face in both
 // (DESIGN.md "Accuracy"; passes/reference/README.md explains why this loses and doubles nothing).
 #include <algorithm>
+#include <limits>
 
 #include <glm/geometric.hpp>
 
@@ -36,6 +37,19 @@ bool sharedCell(const MeshTopology& topology, const Hit* p, int pCount, const Hi
     }
   }
   return false;
+}
+
+// The largest view depth of a vertex of the cells bounded by the faces of a group: a later hit
+// on a face of one of those cells cannot lie beyond it.
+double farthestDepth(const ReferenceMesh& mesh, const View& view, const Hit* group, int count) {
+  double far = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < count; ++i) {
+    for (int32_t cell : mesh.topology->faceCells[group[i].face]) {
+      if (cell < 0) continue;
+      for (int32_t v : mesh.mesh->tets[cell]) far = std::max(far, view.depth(mesh.positions[v]));
+    }
+  }
+  return far;
 }
 
 struct PixelIntegrator {
@@ -140,9 +154,36 @@ void traceBin(const TraceContext& context, int binX, int binY, TraceScratch& scr
           const Hit& a = hits[start + p];
           const Hit& b = hits[end + q];
           pixel.add(a.t, a.scalar, b.t, b.scalar);
+          start = end;
+          end = nextEnd;
+          continue;
         }
-        start = end;
-        end = nextEnd;
+        // No cell spans to the next group: empty space, or faces of other cells lying inside a
+        // cell of this group (a zero-volume or overlapping cell of a non-conforming mesh). The
+        // cell then runs on to the first later group bounding it, as in the ZSWEEP walk; no such
+        // group lies beyond the cells' farthest vertex, which bounds the search.
+        const double farDepth =
+            farthestDepth(mesh, view, &hits[start], end - start) + context.tieTolerance;
+        int later = nextEnd;
+        bool found = false;
+        while (later < count && hits[later].t <= farDepth) {
+          const int laterEnd = groupEnd(later);
+          if (sharedCell(topology, &hits[start], end - start, &hits[later], laterEnd - later, p,
+                         q)) {
+            const Hit& a = hits[start + p];
+            const Hit& b = hits[later + q];
+            pixel.add(a.t, a.scalar, b.t, b.scalar);
+            start = later;
+            end = laterEnd;
+            found = true;
+            break;
+          }
+          later = laterEnd;
+        }
+        if (!found) {
+          start = end;
+          end = nextEnd;
+        }
       }
       scratch.segments += pixel.segments;
       image.at(x, y) = glm::vec4(pixel.color);

@@ -70,11 +70,11 @@ struct FrameSetup {
   int widthPx = 0, heightPx = 0;
   std::size_t faceCount = 0;  // real faces; pseudo-faces have ids faceCount + k
 
-  std::vector<double> vertexDepth;       // per vertex
-  std::vector<double> screenX, screenY;  // per vertex (undefined behind the near plane)
-  std::vector<uint64_t> vertexKey;       // per vertex: vertexSortKey
-  std::vector<uint32_t> vertexRank;      // per vertex: 1 + its place in (depth, id) order
-  std::vector<float> rankDepth;          // per rank: the vertex's float depth (rank 0: -inf)
+  std::vector<double> vertexDepth;         // per vertex
+  std::vector<double> screenX, screenY;    // per vertex (undefined behind the near plane)
+  std::vector<uint64_t> vertexKey;         // per vertex: vertexSortKey
+  std::vector<uint32_t> vertexRank;        // per vertex: 1 + its place in (depth, id) order
+  std::vector<float> rankDepth;            // per rank: the vertex's float depth (rank 0: -inf)
   std::vector<uint64_t> sortedVertexKeys;  // scratch of the rank computation
 
   // Per face id (real faces first, then pseudo-faces).
