@@ -18,23 +18,28 @@ namespace flow = oneapi::tbb::flow;
 // the graph states them: the main thread publishes the graph before activating it, each body
 // acquires at its start and publishes at its end, and the main thread acquires after the wait.
 // Outside TSan these are no-ops.
-#if defined(__has_feature)
-#if __has_feature(thread_sanitizer) && !defined(__SANITIZE_THREAD__)
-#define __SANITIZE_THREAD__ 1
-#endif
-#endif
 #if defined(__SANITIZE_THREAD__)
+#define VF_UNDER_TSAN 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define VF_UNDER_TSAN 1
+#endif
+#endif
+#if defined(VF_UNDER_TSAN)
 extern "C" void __tsan_acquire(void* address);
 extern "C" void __tsan_release(void* address);
-void tsanAcquire(void* address) {
-  __tsan_acquire(address);
+// The hand-over's key is a constant's address: a body must not read its own closure (written by
+// the main thread) before it has acquired.
+constexpr char kHandOverKey = 0;
+void tsanAcquire() {
+  __tsan_acquire(const_cast<char*>(&kHandOverKey));
 }
-void tsanRelease(void* address) {
-  __tsan_release(address);
+void tsanRelease() {
+  __tsan_release(const_cast<char*>(&kHandOverKey));
 }
 #else
-void tsanAcquire(void*) {}
-void tsanRelease(void*) {}
+void tsanAcquire() {}
+void tsanRelease() {}
 #endif
 
 struct ThreadTimes {
@@ -59,11 +64,10 @@ void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
   std::vector<double> itemSeconds(recordItems ? itemCount : 0, 0.0);
 
   std::size_t next = 0;
-  void* const handOver = &graph;
   flow::input_node<std::size_t> source(graph, [&](oneapi::tbb::flow_control& control) {
-    tsanAcquire(handOver);
+    tsanAcquire();
     const std::size_t item = next < itemCount ? next++ : itemCount;
-    tsanRelease(handOver);
+    tsanRelease();
     if (item == itemCount) control.stop();
     return item == itemCount ? std::size_t{0} : item;
   });
@@ -89,8 +93,11 @@ void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
         stage.concurrency == 0 ? static_cast<std::size_t>(flow::unlimited) : stage.concurrency;
     nodes.push_back(std::make_unique<flow::function_node<std::size_t, std::size_t>>(
         graph, concurrency, [&, s](std::size_t item) {
-          if (context.is_group_execution_cancelled()) return item;
-          tsanAcquire(handOver);
+          tsanAcquire();
+          if (context.is_group_execution_cancelled()) {
+            tsanRelease();
+            return item;
+          }
           ThreadTimes& local = times.local();
           if (local.index < 0) {
             local.index = std::max(0, oneapi::tbb::this_task_arena::current_thread_index());
@@ -108,7 +115,7 @@ void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
           local.stageSeconds[s] += elapsed;
           local.busySeconds += elapsed;
           if (!itemSeconds.empty()) itemSeconds[item] += elapsed;
-          tsanRelease(handOver);
+          tsanRelease();
           return item;
         }));
     flow::make_edge(*tail, *nodes.back());
@@ -121,10 +128,10 @@ void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
     flow::make_edge(*done, limiter->decrementer());
   }
 
-  tsanRelease(handOver);
+  tsanRelease();
   source.activate();
   graph.wait_for_all();
-  tsanAcquire(handOver);
+  tsanAcquire();
   if (firstError) std::rethrow_exception(firstError);
 
   if (stats == nullptr) return;
