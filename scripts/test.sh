@@ -34,7 +34,7 @@ print(f"bench smoke: {len(rows)} runs parsed")
 PY
 stage_done "bench smoke"
 
-echo "== build (asan-ubsan)"
+echo "== build (asan-ubsan: clang, ASan + UBSan, libFuzzer coverage in every library)"
 cmake --preset asan-ubsan
 cmake --build --preset asan-ubsan -j"$jobs"
 stage_done "asan-ubsan build"
@@ -49,15 +49,13 @@ TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=66" \
   ./build/tsan/tests/flow_graph_test --gtest_repeat=3
 stage_done "tsan"
 
-echo "== libFuzzer (clang): each target briefly, on top of the seeds and regression inputs"
+echo "== libFuzzer (built by the asan-ubsan preset): each target briefly, on its seeds and regressions"
 fuzzers="off vtk_legacy vtk_xml plot3d nrrd metaimage slc raw_volume scene"
-cmake --preset fuzz
-cmake --build --preset fuzz -j"$jobs" --target $(for f in $fuzzers; do printf '%s_fuzz ' "$f"; done)
 for f in $fuzzers; do
   scratch="$(mktemp -d)"
   seeds=(tests/fuzz/corpus/"$f")
   [ -d tests/fuzz/regressions/"$f" ] && seeds+=(tests/fuzz/regressions/"$f")
-  if ! out="$(./build/fuzz/tests/fuzz/"$f"_fuzz -max_total_time="${VF_FUZZ_SECONDS:-5}" \
+  if ! out="$(./build/asan-ubsan/tests/fuzz/"$f"_fuzz -max_total_time="${VF_FUZZ_SECONDS:-5}" \
       -rss_limit_mb=2048 -timeout=10 -max_len=4096 -artifact_prefix="$scratch/" \
       "$scratch" "${seeds[@]}" 2>&1)"; then
     echo "$out" | tail -60

@@ -12,10 +12,17 @@ foreach(source ${VF_TEST_SOURCES})
   get_filename_component(dir ${source} DIRECTORY)
   get_filename_component(group ${dir} NAME)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE vf_test_support GTest::gtest_main)
+  # A test of the engine alone links only the engine, so that the ThreadSanitizer stage, which
+  # builds the flow-graph test, does not build the readers and passes.
+  file(READ ${source} test_text)
+  string(REGEX MATCH "#include \"(passes|datasets|tests)/" needs_more "${test_text}")
+  if(needs_more)
+    target_link_libraries(${name} PRIVATE vf_test_support GTest::gtest_main)
+  else()
+    target_link_libraries(${name} PRIVATE vf_engine GTest::gtest_main)
+  endif()
   # Only the tests that run the volflow command wait for it, so that a subset of tests (the
   # ThreadSanitizer stage) builds without the application.
-  file(READ ${source} test_text)
   string(FIND "${test_text}" "runVolflow" runs_volflow)
   if(NOT runs_volflow EQUAL -1)
     add_dependencies(${name} volflow)

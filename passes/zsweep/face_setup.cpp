@@ -417,17 +417,8 @@ class Setup {
     if (!std::isfinite(minX + maxX + minY + maxY)) return;
     Affine a{}, b{};
     const double s[3] = {plane.scalar[0], plane.scalar[1], plane.scalar[2]};
-    if (!planeInterpolation(in_.view, rays_, plane.world.data(), s, a, b)) {
-      // Nearly edge-on in 3D yet with a nonzero exact projected area: it covers a sliver of
-      // pixels, so keep it (its neighbours rely on it) with the mean depth and scalar.
-      double z = 0, sc = 0;
-      for (int k = 0; k < poly.count; ++k) {
-        z += poly.depth[k] / poly.count;
-        sc += poly.scalar[k] / poly.count;
-      }
-      a = out_.perspective ? Affine{1.0 / z, 0, 0} : Affine{z, 0, 0};
-      b = out_.perspective ? Affine{sc / z, 0, 0} : Affine{sc, 0, 0};
-    }
+    const bool edgeOn = !planeInterpolation(in_.view, rays_, plane.world.data(), s, a, b);
+    if (edgeOn) a = b = Affine{};
     // The scalar range of the polygon's own points (a pseudo-face's plane triangle may omit
     // one of its four) and of the plane triangle (a clipped face lies inside its triangle).
     double minS = plane.scalar[0], maxS = plane.scalar[0];
@@ -454,6 +445,24 @@ class Setup {
     r.scalarMax = static_cast<float>(maxS);
     r.orientation = static_cast<int8_t>(orientation);
     r.polygon = polygonSlot;
+    // Edge-on in 3D (the plane contains the rays) yet with a nonzero exact projected area, as
+    // rounded screen positions make it: it covers a sliver of pixels, so keep it (its
+    // neighbours rely on it), interpolated along the sliver per pixel.
+    r.edgeOn = edgeOn ? 1 : 0;
+    std::array<float, 4> pa{}, pb{};
+    for (int k = 0; k < poly.count && edgeOn; ++k) {
+      const double z = poly.depth[k], sc = poly.scalar[k];
+      pa[k] = static_cast<float>(out_.perspective ? 1.0 / z : z);
+      pb[k] = static_cast<float>(out_.perspective ? sc / z : sc);
+    }
+    if (edgeOn && polygonSlot < 0) {
+      r.a0 = pa[0];
+      r.ax = pa[1];
+      r.ay = pa[2];
+      r.b0 = pb[0];
+      r.bx = pb[1];
+      r.by = pb[2];
+    }
     if (polygonSlot >= 0) {
       ScreenPolygon sp;
       sp.count = poly.count;
@@ -461,6 +470,8 @@ class Setup {
         sp.x[k] = poly.x[k];
         sp.y[k] = poly.y[k];
       }
+      sp.a = pa;
+      sp.b = pb;
       out_.polygons.push_back(sp);
     }
     out_.rects[f] = rect;

@@ -313,9 +313,15 @@ class TileSweep {
           ++counters_.segments;
         }
       }
+      // Inside the mesh the ray's depth never goes back: an entry that sorts behind the last
+      // one only by an ill-conditioned depth (rounding at shared edges, or a face whose plane
+      // contains the ray) adds no length and does not move the segment start back, so the
+      // segments sum to the depth span the walk has reached and nothing is counted twice.
+      if (list.cell < 0 || e.depth > list.lastDepth) {
+        list.lastDepth = e.depth;
+        list.lastScalar = e.scalar;
+      }
       list.cell = nextCell;
-      list.lastDepth = e.depth;
-      list.lastScalar = e.scalar;
     }
   }
 
@@ -329,6 +335,7 @@ class TileSweep {
     }
 
     double px[4], py[4];
+    float pa[4] = {r.a0, r.ax, r.ay, 0.f}, pb[4] = {r.b0, r.bx, r.by, 0.f};
     int count = 3;
     if (r.polygon < 0) {
       const TriFace& tri = ctx_.topology.faces[face];
@@ -342,6 +349,8 @@ class TileSweep {
       for (int k = 0; k < count; ++k) {
         px[k] = poly.x[k];
         py[k] = poly.y[k];
+        pa[k] = poly.a[k];
+        pb[k] = poly.b[k];
       }
     }
     const int o = r.orientation;
@@ -431,8 +440,21 @@ class TileSweep {
       counters_.intersections += hi - lo + 1;
       for (int i = lo; i <= hi; ++i) {
         const float dx = (static_cast<float>(i) + 0.5f) - anchorX;
-        const float a = rowA + r.ax * dx;
-        const float b = rowB + r.bx * dx;
+        float a = rowA + r.ax * dx;
+        float b = rowB + r.bx * dx;
+        if (r.edgeOn) {
+          double chordA = 0, chordB = 0;
+          if (edgeOnChordMiddle(px, py, pa, pb, count, i + 0.5, cy, chordA, chordB)) {
+            a = static_cast<float>(chordA);
+            b = static_cast<float>(chordB);
+          } else {
+            a = b = 0.f;
+            for (int k = 0; k < count; ++k) {
+              a += pa[k] / static_cast<float>(count);
+              b += pb[k] / static_cast<float>(count);
+            }
+          }
+        }
         float depth = a, scalar = b;
         if (perspective) {
           depth = 1.0f / a;

@@ -42,6 +42,7 @@ struct ScreenPolygon {
   int count = 0;
   std::array<double, 4> x{};
   std::array<double, 4> y{};
+  std::array<float, 4> a{}, b{};  // per point, for edge-on faces only (FaceRaster::edgeOn)
 };
 
 // Everything rasterization needs about one projected face (or near-plane pseudo-face).
@@ -55,6 +56,11 @@ struct FaceRaster {
   float scalarMin, scalarMax;  // clamp range of the interpolated scalar
   int32_t polygon;             // -1: the face's own vertices; else index into polygons
   int8_t orientation;          // sign of the projected polygon's exact signed area
+  // The face's plane contains the view rays it covers (edge-on in 3D, a sliver on screen by
+  // rounding): no affine interpolation exists, so a and b are given per point instead (a0, ax,
+  // ay and b0, bx, by for the face's own three vertices, else the polygon's a and b) and each
+  // pixel takes the middle of the ray's chord through the face (edgeOnChordMiddle).
+  int8_t edgeOn;
 };
 
 // The pixel centre nearest the middle of a face's pixel bounds: the origin of its interpolation,
@@ -221,6 +227,55 @@ inline bool insideEdge(double ax, double ay, double bx, double by, double cx, do
   int s = orientSign(ax, ay, bx, by, cx, cy);
   if (s == 0) s = (ay != by) ? (ay > by ? 1 : -1) : (bx > ax ? 1 : (bx < ax ? -1 : 0));
   return s == orientation;
+}
+
+// a and b at the middle of the chord along which a ray in the plane of an edge-on face crosses
+// it, the ray's screen point being (cx, cy): the chord's ends are where the face's edges pass
+// that point along the sliver's direction. Which point of the chord the rounded geometry would
+// give is ill-conditioned, but any of them lies within the depths the ray spends in the face's
+// two cells, which the walk (never moving a segment start back) then counts once; the mean of
+// the vertices, the only other choice without a plane, may lie beyond the ray's exit from them.
+// Returns false when the point is beyond the sliver's ends.
+inline bool edgeOnChordMiddle(const double* px, const double* py, const float* pa, const float* pb,
+                              int count, double cx, double cy, double& a, double& b) {
+  double dx = 0, dy = 0, longest = -1;
+  for (int k = 0; k < count; ++k) {
+    const double ex = px[(k + 1) % count] - px[k], ey = py[(k + 1) % count] - py[k];
+    if (ex * ex + ey * ey > longest) {
+      longest = ex * ex + ey * ey;
+      dx = ex;
+      dy = ey;
+    }
+  }
+  double aLo = std::numeric_limits<double>::infinity(), aHi = -aLo, bLo = 0, bHi = 0;
+  auto add = [&](double av, double bv) {
+    if (av < aLo) {
+      aLo = av;
+      bLo = bv;
+    }
+    if (av > aHi) {
+      aHi = av;
+      bHi = bv;
+    }
+  };
+  for (int k = 0; k < count; ++k) {
+    const int n = (k + 1) % count;
+    const double u0 = (px[k] - cx) * dx + (py[k] - cy) * dy;
+    const double u1 = (px[n] - cx) * dx + (py[n] - cy) * dy;
+    if ((u0 > 0 && u1 > 0) || (u0 < 0 && u1 < 0)) continue;
+    if (u0 == u1) {
+      add(pa[k], pb[k]);
+      add(pa[n], pb[n]);
+      continue;
+    }
+    const double t = u0 / (u0 - u1);
+    add(pa[k] + t * (static_cast<double>(pa[n]) - pa[k]),
+        pb[k] + t * (static_cast<double>(pb[n]) - pb[k]));
+  }
+  if (!(aLo <= aHi)) return false;
+  a = 0.5 * (aLo + aHi);
+  b = 0.5 * (bLo + bHi);
+  return true;
 }
 
 // First pixel index i with i + 0.5 >= x (x finite), exactly.

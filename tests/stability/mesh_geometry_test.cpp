@@ -166,19 +166,17 @@ TEST_P(MeshGeometry, CameraOnABoundaryFaceAndOnAnInnerFace) {
   skipIfNotBuilt();
 }
 
-// ZSWEEP (every index) is wrong when a perspective eye lies in the plane of interior faces that
-// cut the cubes diagonally (here x = y of the 6-tet split) and pixel centres fall exactly on the
-// line those edge-on faces project to: it adds up to 0.12 of alpha along that line, whether the
-// eye is outside the mesh, on its boundary face, on an inner edge or on an inner vertex. Moving
-// the eye 1e-6 off the plane, or a parallel view along the grid planes
-// (TiesParallelAlongAxisThroughEveryVertexColumn), is exact; raycast is exact. The reference is
-// exact except with the eye exactly on the inner edge, where it loses up to 0.096 of alpha (a
-// separate limitation of its eye-cell start, the same before and after the fix for zero-volume
-// cells).
-TEST_P(MeshGeometry, PerspectiveRaysInDiagonalFacePlanes_KnownLimitationZSweepAndReference) {
+// A perspective eye in the plane of interior faces that cut the cubes diagonally (here x = y of
+// the 6-tet split), with pixel centres exactly on the line those edge-on faces project to: the
+// rays run inside the faces and through edges on both sides, whether the eye is outside the
+// mesh, on its boundary face, on an inner edge or on an inner vertex. Rounded screen positions
+// make those faces slivers covering the pixels, with no plane to interpolate depth from (see
+// FaceRaster::edgeOn in passes/zsweep). The reference is exact except with the eye exactly on
+// the inner edge, where it loses up to 0.096 of alpha (a separate limitation of its eye-cell
+// start, the same before and after the fix for zero-volume cells).
+TEST_P(MeshGeometry, PerspectiveRaysInDiagonalFacePlanes_KnownLimitationReference) {
   const Box box{{-1, -1, -1}, {1, 1, 1}};
   const TetMesh mesh = boxMesh(box, {2, 2, 2}, 6);
-  const bool zsweep = GetParam().options.method == MethodKind::ZSweep;
   const bool reference = GetParam().options.method == MethodKind::Reference;
   struct Eye {
     const char* what;
@@ -191,8 +189,13 @@ TEST_P(MeshGeometry, PerspectiveRaysInDiagonalFacePlanes_KnownLimitationZSweepAn
                          Eye{"on an inner edge", {0.0, 0.0, 0.3}, true}}) {
     Camera camera = lookAt(eye.position, eye.position - glm::dvec3(0, 0, 1));
     camera.viewAngleDeg = 60;
-    expectChords(mesh, {box}, 0.8, camera, 10, 10, kPixelTolerance, eye.what,
-                 zsweep || (reference && eye.referenceWrong));
+    // Even and odd sizes: the principal point between pixel centres or on one; either way the
+    // anti-diagonal pixel centres lie on the projected plane.
+    for (int sizePx : {9, 10, 11}) {
+      expectChords(mesh, {box}, 0.8, camera, sizePx, sizePx, kPixelTolerance,
+                   std::string(eye.what) + ", " + std::to_string(sizePx) + " px",
+                   reference && eye.referenceWrong);
+    }
   }
   skipIfNotBuilt();
 }
