@@ -28,6 +28,7 @@
 #include <benchmark/benchmark.h>
 #include <glm/geometric.hpp>
 
+#include "bench/bench_scenes.h"
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
 #include "engine/flow_graph.h"
@@ -39,51 +40,24 @@ namespace {
 
 constexpr int kImagePx = 1024;
 
-std::filesystem::path realData(const std::string& relative) {
-  return std::filesystem::path(VF_SOURCE_DIR) / ".." / "shared" / "data" / "real" / relative;
-}
-
-SceneData meshScene(TetMesh mesh) {
-  SceneData data;
-  auto shared = std::make_shared<const TetMesh>(std::move(mesh));
-  data.topology = std::make_shared<const MeshTopology>(buildTopology(*shared));
-  data.scalars = &shared->fields.at(0);
-  data.bounds.lo = data.bounds.hi = glm::dvec3(shared->positions.at(0));
-  for (const glm::vec3& p : shared->positions) {
-    data.bounds.lo = glm::min(data.bounds.lo, glm::dvec3(p));
-    data.bounds.hi = glm::max(data.bounds.hi, glm::dvec3(p));
-  }
-  float lo = data.scalars->values.at(0), hi = lo;
-  for (float s : data.scalars->values) {
-    lo = std::min(lo, s);
-    hi = std::max(hi, s);
-  }
-  data.mesh = std::move(shared);
-  // The scene loader's default: unit distance a tenth of the diagonal.
-  data.transferFunction =
-      TransferFunction::makeDefault(lo, hi, 0.1 * glm::length(data.bounds.hi - data.bounds.lo));
-  return data;
-}
-
-TetMesh spxMesh() {
-  const std::filesystem::path real = realData("spx/spx.off");
-  if (std::filesystem::exists(real)) return readOffMesh(real);
-  std::fprintf(stderr, "note: %s absent, using the built-in SPX-style mesh\n", real.c_str());
-  return makeSpxStyleMesh();
-}
-
 // nullptr when the mesh's data is absent.
 std::unique_ptr<SceneData> loadMesh(const std::string& name) {
-  if (name == "spx") return std::make_unique<SceneData>(meshScene(spxMesh()));
-  if (name == "spx8") return std::make_unique<SceneData>(meshScene(subdivideMesh(spxMesh(), 1)));
-  if (name == "spx64") return std::make_unique<SceneData>(meshScene(subdivideMesh(spxMesh(), 2)));
+  if (name == "spx")
+    return std::make_unique<SceneData>(bench::benchSceneData(bench::spxOrBuiltInMesh()));
+  if (name == "spx8")
+    return std::make_unique<SceneData>(
+        bench::benchSceneData(subdivideMesh(bench::spxOrBuiltInMesh(), 1)));
+  if (name == "spx64")
+    return std::make_unique<SceneData>(
+        bench::benchSceneData(subdivideMesh(bench::spxOrBuiltInMesh(), 2)));
   const auto plot3d = [](const std::string& xyz,
                          const std::string& q) -> std::unique_ptr<SceneData> {
-    if (!std::filesystem::exists(realData(xyz))) {
-      std::fprintf(stderr, "note: %s absent, skipped\n", realData(xyz).c_str());
+    if (!std::filesystem::exists(bench::realDataPath(xyz))) {
+      std::fprintf(stderr, "note: %s absent, skipped\n", bench::realDataPath(xyz).c_str());
       return nullptr;
     }
-    return std::make_unique<SceneData>(meshScene(readPlot3dMesh(realData(xyz), realData(q), "")));
+    return std::make_unique<SceneData>(bench::benchSceneData(
+        readPlot3dMesh(bench::realDataPath(xyz), bench::realDataPath(q), "")));
   };
   if (name == "bluntfin") return plot3d("bluntfin/bluntfinxyz.bin", "bluntfin/bluntfinq.bin");
   if (name == "post") return plot3d("lox_post/postxyz.bin", "lox_post/postq.bin");

@@ -18,6 +18,7 @@
 #include <benchmark/benchmark.h>
 #include <glm/geometric.hpp>
 
+#include "bench/bench_scenes.h"
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
 #include "engine/flow_graph.h"
@@ -26,39 +27,16 @@
 namespace vf {
 namespace {
 
-SceneData meshScene(TetMesh mesh) {
-  SceneData data;
-  auto shared = std::make_shared<const TetMesh>(std::move(mesh));
-  data.topology = std::make_shared<const MeshTopology>(buildTopology(*shared));
-  data.scalars = &shared->fields.at(0);
-  data.bounds.lo = data.bounds.hi = glm::dvec3(shared->positions.at(0));
-  for (const glm::vec3& p : shared->positions) {
-    data.bounds.lo = glm::min(data.bounds.lo, glm::dvec3(p));
-    data.bounds.hi = glm::max(data.bounds.hi, glm::dvec3(p));
-  }
-  const auto [lo, hi] =
-      std::minmax_element(data.scalars->values.begin(), data.scalars->values.end());
-  data.mesh = std::move(shared);
-  data.transferFunction =
-      TransferFunction::makeDefault(*lo, *hi, 0.1 * glm::length(data.bounds.hi - data.bounds.lo));
-  return data;
-}
-
-TetMesh baseMesh() {
-  const std::filesystem::path real =
-      std::filesystem::path(VF_SOURCE_DIR) / ".." / "shared" / "data" / "real" / "spx" / "spx.off";
-  if (std::filesystem::exists(real)) return readOffMesh(real);
-  std::fprintf(stderr, "note: %s absent, using the built-in SPX-style mesh\n", real.c_str());
-  return makeSpxStyleMesh();
-}
-
 // Datasets built on first use and kept for the whole run.
 class Datasets {
  public:
   const SceneData& get(int levels) {
     auto it = data_.find(levels);
     if (it == data_.end()) {
-      it = data_.emplace(levels, meshScene(subdivideMesh(baseMesh(), levels))).first;
+      it = data_
+               .emplace(levels,
+                        bench::benchSceneData(subdivideMesh(bench::spxOrBuiltInMesh(), levels)))
+               .first;
     }
     return it->second;
   }

@@ -47,6 +47,16 @@ std::pair<double, double> valueRange(const std::vector<float>& values) {
   return {*lo, *hi};
 }
 
+// A reader holds at least the file's bytes at some point (whole-file reads, or the data range
+// before decoding), so a file larger than the limit is refused before it is read.
+void checkFileFitsBudget(const std::filesystem::path& path, std::size_t maxBytes) {
+  std::error_code error;
+  const std::uintmax_t size = std::filesystem::file_size(path, error);
+  if (!error) checkMemoryBudget(static_cast<std::size_t>(size), maxBytes, path.string());
+}
+
+}  // namespace
+
 SceneData meshSceneData(TetMesh mesh, const Scene& scene) {
   SceneData data;
   if (mesh.tets.empty()) throw DataError(scene.sourceName + ": the mesh has no tetrahedra");
@@ -73,16 +83,6 @@ SceneData meshSceneData(TetMesh mesh, const Scene& scene) {
   }
   return data;
 }
-
-// A reader holds at least the file's bytes at some point (whole-file reads, or the data range
-// before decoding), so a file larger than the limit is refused before it is read.
-void checkFileFitsBudget(const std::filesystem::path& path, std::size_t maxBytes) {
-  std::error_code error;
-  const std::uintmax_t size = std::filesystem::file_size(path, error);
-  if (!error) checkMemoryBudget(static_cast<std::size_t>(size), maxBytes, path.string());
-}
-
-}  // namespace
 
 SceneData loadSceneData(const Scene& scene) {
   const std::size_t maxBytes = scene.render.maxMemoryBytes;

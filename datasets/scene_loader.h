@@ -9,6 +9,10 @@ namespace vf {
 // transfer function over the data range when the scene has none, and the bounds.
 SceneData loadSceneData(const Scene& scene);
 
+// The same for a mesh already in memory: the scene's field, its transfer function or the
+// default over the field's range, topology and bounds; `scene.sourceName` names it in errors.
+SceneData meshSceneData(TetMesh mesh, const Scene& scene);
+
 // The scene `volflow render` draws without a scene file: the SPX-style mesh, framed.
 Scene builtInScene();
 // The built-in scene's data without reading any file.

@@ -15,11 +15,14 @@
 
 #include "engine/embree.h"
 #include "engine/flow_graph.h"
+#include "engine/index/face_set.h"
 #include "engine/index/indexes.h"
 #include "engine/stats.h"
 
 namespace vf {
 namespace {
+
+using detail::FaceSet;
 
 // The tile is widened by this many pixels before its shaft is formed, to absorb rounding in the
 // projection of the faces (as the octree's rectangle margin).
@@ -84,7 +87,7 @@ struct Shaft {
 };
 
 struct Scratch {
-  std::vector<uint64_t> bits;  // one bit per face, all zero between queries
+  FaceSet faces;  // empty between queries
   std::vector<int32_t> stack;
 };
 
@@ -105,12 +108,11 @@ class BvhIndex final : public SpatialIndex {
     if (bvh_.nodes.empty()) return;
     const Shaft shaft(q.view, q.tile);
     Scratch& scratch = scratch_.local();
-    std::vector<uint64_t>& bits = scratch.bits;
-    bits.resize((faceCount_ + 63) / 64, 0);
+    FaceSet& found = scratch.faces;
+    found.prepare(faceCount_);
     std::vector<int32_t>& stack = scratch.stack;
     stack.clear();
     stack.push_back(0);
-    std::size_t lowWord = bits.size(), highWord = 0;
     while (!stack.empty()) {
       const FaceBvh::Node& node = bvh_.nodes[stack.back()];
       stack.pop_back();
@@ -119,24 +121,9 @@ class BvhIndex final : public SpatialIndex {
         for (int32_t c = 0; c < int32_t{node.count}; ++c) stack.push_back(node.first + c);
         continue;
       }
-      for (int32_t k = node.first; k < node.first + node.count; ++k) {
-        const auto f = static_cast<std::size_t>(bvh_.faces[k]);
-        bits[f >> 6] |= uint64_t{1} << (f & 63);
-        lowWord = std::min(lowWord, f >> 6);
-        highWord = std::max(highWord, f >> 6);
-      }
+      for (int32_t k = node.first; k < node.first + node.count; ++k) found.insert(bvh_.faces[k]);
     }
-    // Scanning the marked words yields the union in ascending order and clears the scratch
-    // (spatial splits list a face in several leaves; the bitmap merges them).
-    for (std::size_t w = lowWord; w <= highWord && w < bits.size(); ++w) {
-      uint64_t word = bits[w];
-      bits[w] = 0;
-      while (word != 0) {
-        faces.push_back(
-            static_cast<int32_t>(w * 64 + static_cast<std::size_t>(std::countr_zero(word))));
-        word &= word - 1;
-      }
-    }
+    found.drainInto(faces);
   }
 
   IndexStats stats() const override {

@@ -18,11 +18,14 @@
 #include <glm/common.hpp>
 
 #include "engine/flow_graph.h"
+#include "engine/index/face_set.h"
 #include "engine/index/indexes.h"
 #include "engine/stats.h"
 
 namespace vf {
 namespace {
+
+using detail::FaceSet;
 
 // Depth cap whatever the options say: boxes stop halving long before float runs out of bits.
 constexpr int kMaxDepthCap = 24;
@@ -58,9 +61,8 @@ class OctreeIndex final : public SpatialIndex {
   void query(const ShaftQuery& q, std::vector<int32_t>& faces) const override {
     faces.clear();
     if (nodes_.empty()) return;
-    std::vector<uint64_t>& bits = scratch_.local();
-    bits.resize((faceCount_ + 63) / 64, 0);
-    std::size_t lowWord = bits.size(), highWord = 0;
+    FaceSet& found = scratch_.local();
+    found.prepare(faceCount_);
     std::array<int32_t, 8 * (kMaxDepthCap + 1)> stack{};
     int top = 0;
     stack[top++] = 0;
@@ -72,22 +74,10 @@ class OctreeIndex final : public SpatialIndex {
         continue;
       }
       for (int32_t k = leafOffsets_[node.leaf]; k < leafOffsets_[node.leaf + 1]; ++k) {
-        const auto f = static_cast<std::size_t>(leafFaces_[k]);
-        bits[f >> 6] |= uint64_t{1} << (f & 63);
-        lowWord = std::min(lowWord, f >> 6);
-        highWord = std::max(highWord, f >> 6);
+        found.insert(leafFaces_[k]);
       }
     }
-    // Scanning the marked words yields the union in ascending order and clears the scratch.
-    for (std::size_t w = lowWord; w <= highWord && w < bits.size(); ++w) {
-      uint64_t word = bits[w];
-      bits[w] = 0;
-      while (word != 0) {
-        const int b = std::countr_zero(word);
-        faces.push_back(static_cast<int32_t>(w * 64 + b));
-        word &= word - 1;
-      }
-    }
+    found.drainInto(faces);
   }
 
   IndexStats stats() const override {
@@ -256,7 +246,7 @@ class OctreeIndex final : public SpatialIndex {
   int depth_ = 0;
   double buildSeconds_ = 0;
   // Per-thread bitmap over faces for the union of leaf lists (cleared after each query).
-  mutable PerThread<std::vector<uint64_t>> scratch_;
+  mutable PerThread<FaceSet> scratch_;  // empty between queries
 };
 
 }  // namespace
