@@ -23,6 +23,7 @@
 #include "engine/mesh.h"
 #include "engine/renderer.h"
 #include "engine/spatial_index.h"
+#include "tests/support/geometry.h"
 #include "tests/support/test_support.h"
 
 namespace vf {
@@ -78,27 +79,7 @@ Rect2 boundsOf(const std::vector<glm::dvec2>& poly) {
 // rectangle: they are disjoint exactly when one of the rectangle's axes or one of the polygon's
 // edge normals separates them.
 bool touches(const std::vector<glm::dvec2>& poly, const Rect2& rect) {
-  if (poly.empty()) return false;
-  const Rect2 b = boundsOf(poly);
-  if (b.x1 < rect.x0 || b.x0 > rect.x1 || b.y1 < rect.y0 || b.y0 > rect.y1) return false;
-  const std::array<glm::dvec2, 4> corners{
-      glm::dvec2{rect.x0, rect.y0}, {rect.x1, rect.y0}, {rect.x1, rect.y1}, {rect.x0, rect.y1}};
-  for (std::size_t k = 0; k < poly.size(); ++k) {
-    const glm::dvec2 a = poly[k], c = poly[(k + 1) % poly.size()];
-    const glm::dvec2 n(-(c.y - a.y), c.x - a.x);
-    if (n.x == 0 && n.y == 0) continue;
-    double polyLo = 1e300, polyHi = -1e300, rectLo = 1e300, rectHi = -1e300;
-    for (const auto& p : poly) {
-      polyLo = std::min(polyLo, glm::dot(n, p));
-      polyHi = std::max(polyHi, glm::dot(n, p));
-    }
-    for (const auto& q : corners) {
-      rectLo = std::min(rectLo, glm::dot(n, q));
-      rectHi = std::max(rectHi, glm::dot(n, q));
-    }
-    if (polyHi < rectLo || rectHi < polyLo) return false;
-  }
-  return true;
+  return test::polygonTouchesRect(poly, rect.x0, rect.y0, rect.x1, rect.y1);
 }
 
 // A tiling of the image: grid (W / nx, ...) when sizePx == 0, else square tiles of sizePx with

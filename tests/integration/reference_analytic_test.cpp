@@ -10,6 +10,7 @@
 
 #include "datasets/generators.h"
 #include "engine/renderer.h"
+#include "tests/support/geometry.h"
 
 namespace vf {
 namespace {
@@ -42,24 +43,6 @@ TetMesh merge(const TetMesh& a, const TetMesh& b) {
   for (Tet t : b.tets)
     out.tets.push_back({t[0] + offset, t[1] + offset, t[2] + offset, t[3] + offset});
   return out;
-}
-
-// Parameter interval [t0, t1] of the ray inside the box (slab method); empty when t0 >= t1.
-std::pair<double, double> boxChord(const Ray& ray, glm::dvec3 lo, glm::dvec3 hi) {
-  double t0 = -std::numeric_limits<double>::infinity();
-  double t1 = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < 3; ++k) {
-    if (ray.direction[k] == 0.0) {
-      if (ray.origin[k] < lo[k] || ray.origin[k] > hi[k]) return {0.0, 0.0};
-      continue;
-    }
-    double a = (lo[k] - ray.origin[k]) / ray.direction[k];
-    double b = (hi[k] - ray.origin[k]) / ray.direction[k];
-    if (a > b) std::swap(a, b);
-    t0 = std::max(t0, a);
-    t1 = std::min(t1, b);
-  }
-  return {t0, t1};
 }
 
 Camera alongMinusZ(glm::dvec3 centre, double parallelScale) {
@@ -241,7 +224,7 @@ TEST_P(ConstantBox, PerspectiveCameraInsideSeesThePartialLength) {
       for (int y = 0; y < 24; ++y) {
         for (int x = 0; x < 24; ++x) {
           const Ray ray = view.pixelRay(x, y);
-          const auto [t0, t1] = boxChord(ray, lo, hi);
+          const auto [t0, t1] = test::boxInterval(ray, lo, hi);
           const double length = (t1 - std::max(nearDepth, 0.0)) * glm::length(ray.direction);
           expectPixel(image, x, y, constantSegment(kColor, opacity, std::max(length, 0.0)),
                       "inside, near " + std::to_string(nearDepth));
@@ -315,7 +298,7 @@ TEST_P(Ties, RaysAtFortyFiveDegrees) {
   for (int y = 0; y < 24; ++y) {
     for (int x = 0; x < 24; ++x) {
       const Ray ray = view.pixelRay(x, y);
-      const auto [t0, t1] = boxChord(ray, lo, hi);
+      const auto [t0, t1] = test::boxInterval(ray, lo, hi);
       glm::dvec4 want(0.0);
       if (t1 > t0) {
         ++covered;
@@ -349,7 +332,7 @@ TEST_P(Ties, RaysAtFortyFiveDegreesThroughVertices) {
     for (int x = 0; x < 16; ++x) {
       const Ray ray = view.pixelRay(x, y);
       const Ray gridRay{toGrid(ray.origin), toGrid(ray.direction)};
-      const auto [t0, t1] = boxChord(gridRay, lo, hi);
+      const auto [t0, t1] = test::boxInterval(gridRay, lo, hi);
       ASSERT_LT(t0, t1);
       auto scalarAt = [&](double t) {
         return kOffset + glm::dot(kGradient, gridRay.origin + t * gridRay.direction);

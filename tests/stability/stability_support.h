@@ -17,6 +17,7 @@
 
 #include "engine/error.h"
 #include "engine/renderer.h"
+#include "tests/support/geometry.h"
 
 namespace vf::stability {
 
@@ -108,23 +109,7 @@ inline int nonFiniteCount(const Image& image) {
   return n;
 }
 
-// [t0, t1] of the ray inside the box, t clipped to >= tMin; t1 <= t0 when it misses.
-inline std::pair<double, double> boxInterval(const Ray& ray, glm::dvec3 lo, glm::dvec3 hi,
-                                             double tMin) {
-  double t0 = tMin, t1 = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < 3; ++k) {
-    if (ray.direction[k] == 0.0) {
-      if (ray.origin[k] < lo[k] || ray.origin[k] > hi[k]) return {0.0, 0.0};
-      continue;
-    }
-    double a = (lo[k] - ray.origin[k]) / ray.direction[k];
-    double b = (hi[k] - ray.origin[k]) / ray.direction[k];
-    if (a > b) std::swap(a, b);
-    t0 = std::max(t0, a);
-    t1 = std::min(t1, b);
-  }
-  return {t0, t1};
-}
+using test::boxInterval;
 
 // World length of the ray inside the box, beyond view depth tMin.
 inline double boxChord(const Ray& ray, glm::dvec3 lo, glm::dvec3 hi, double tMin) {

@@ -14,6 +14,7 @@
 #include "engine/camera.h"
 #include "engine/mesh.h"
 #include "engine/spatial_index.h"
+#include "tests/support/geometry.h"
 
 namespace vf {
 namespace {
@@ -42,36 +43,6 @@ std::vector<glm::dvec2> visibleProjection(const View& view, const std::array<glm
   std::vector<glm::dvec2> out;
   for (const glm::dvec3& p : poly) out.push_back(view.project(p));
   return out;
-}
-
-// Separating-axis test of a convex polygon against the closed rectangle [x0,x1] x [y0,y1].
-bool touches(const std::vector<glm::dvec2>& poly, double x0, double y0, double x1, double y1) {
-  if (poly.empty()) return false;
-  double minX = poly[0].x, maxX = poly[0].x, minY = poly[0].y, maxY = poly[0].y;
-  for (const auto& p : poly) {
-    minX = std::min(minX, p.x);
-    maxX = std::max(maxX, p.x);
-    minY = std::min(minY, p.y);
-    maxY = std::max(maxY, p.y);
-  }
-  if (maxX < x0 || minX > x1 || maxY < y0 || minY > y1) return false;
-  const std::array<glm::dvec2, 4> corners{glm::dvec2{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
-  for (std::size_t k = 0; k < poly.size(); ++k) {
-    const glm::dvec2 a = poly[k], b = poly[(k + 1) % poly.size()];
-    const glm::dvec2 n(-(b.y - a.y), b.x - a.x);
-    if (n.x == 0 && n.y == 0) continue;
-    double polyLo = 1e300, polyHi = -1e300, rectLo = 1e300, rectHi = -1e300;
-    for (const auto& p : poly) {
-      polyLo = std::min(polyLo, glm::dot(n, p));
-      polyHi = std::max(polyHi, glm::dot(n, p));
-    }
-    for (const auto& c : corners) {
-      rectLo = std::min(rectLo, glm::dot(n, c));
-      rectHi = std::max(rectHi, glm::dot(n, c));
-    }
-    if (polyHi < rectLo || rectHi < polyLo) return false;
-  }
-  return true;
 }
 
 // Conservative screen bounds per face, standing in for face setup (for the `none` index).
@@ -137,7 +108,7 @@ Checked expectSuperset(const TetMesh& mesh, const MeshTopology& topo, const Spat
       if (!ascending) return checked;
       checked.returned += faces.size();
       for (std::size_t f = 0; f < topo.faces.size(); ++f) {
-        if (!touches(projected[f], tile.x0, tile.y0, tile.x1, tile.y1)) continue;
+        if (!test::polygonTouchesRect(projected[f], tile.x0, tile.y0, tile.x1, tile.y1)) continue;
         ++checked.touching;
         const bool found = std::binary_search(faces.begin(), faces.end(), static_cast<int32_t>(f));
         EXPECT_TRUE(found) << "face " << f << " touches tile (" << tx << ", " << ty << ") of "
