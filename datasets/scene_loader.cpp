@@ -30,17 +30,6 @@ double defaultUnitDistance(const Bounds3& bounds) {
   return diagonal > 0.0 && std::isfinite(diagonal) ? kDefaultUnitDistanceFraction * diagonal : 1.0;
 }
 
-Bounds3 meshBounds(const TetMesh& mesh) {
-  Bounds3 b;
-  if (mesh.positions.empty()) return b;
-  b.lo = b.hi = glm::dvec3(mesh.positions.front());
-  for (const auto& p : mesh.positions) {
-    b.lo = glm::min(b.lo, glm::dvec3(p));
-    b.hi = glm::max(b.hi, glm::dvec3(p));
-  }
-  return b;
-}
-
 std::pair<double, double> valueRange(const std::vector<float>& values) {
   if (values.empty()) return {0.0, 1.0};
   const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
@@ -56,6 +45,17 @@ void checkFileFitsBudget(const std::filesystem::path& path, std::size_t maxBytes
 }
 
 }  // namespace
+
+Bounds3 meshBounds(const TetMesh& mesh) {
+  Bounds3 b;
+  if (mesh.positions.empty()) return b;
+  b.lo = b.hi = glm::dvec3(mesh.positions.front());
+  for (const auto& p : mesh.positions) {
+    b.lo = glm::min(b.lo, glm::dvec3(p));
+    b.hi = glm::max(b.hi, glm::dvec3(p));
+  }
+  return b;
+}
 
 SceneData meshSceneData(TetMesh mesh, const Scene& scene) {
   SceneData data;

@@ -17,6 +17,7 @@
 
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
+#include "datasets/scene_loader.h"
 #include "engine/camera.h"
 #include "engine/embree.h"
 #include "engine/error.h"
@@ -34,30 +35,13 @@ namespace {
 constexpr std::size_t kMaxBytesPerFace = 256;
 constexpr std::size_t kMaxBytesFixed = 1 << 20;
 
-Bounds3 boundsOf(const TetMesh& mesh) {
-  Bounds3 b;
-  if (mesh.positions.empty()) return b;
-  b.lo = b.hi = glm::dvec3(mesh.positions[0]);
-  for (const glm::vec3& p : mesh.positions) {
-    b.lo = glm::min(b.lo, glm::dvec3(p));
-    b.hi = glm::max(b.hi, glm::dvec3(p));
-  }
-  return b;
-}
-
-// The part of a face at view depth >= zMin, projected: a convex polygon (maybe empty).
 std::vector<glm::dvec2> visibleProjection(const View& view, const TetMesh& mesh, const TriFace& f,
                                           double zMin) {
-  std::vector<glm::dvec3> poly;
-  for (int k = 0; k < 3; ++k) {
-    const glm::dvec3 a(mesh.positions[f[k]]), b(mesh.positions[f[(k + 1) % 3]]);
-    const double za = view.depth(a), zb = view.depth(b);
-    if (za >= zMin) poly.push_back(a);
-    if ((za >= zMin) != (zb >= zMin)) poly.push_back(a + (zMin - za) / (zb - za) * (b - a));
-  }
-  std::vector<glm::dvec2> out;
-  for (const glm::dvec3& p : poly) out.push_back(view.project(p));
-  return out;
+  return test::visibleProjection(
+      view,
+      {glm::dvec3(mesh.positions[f[0]]), glm::dvec3(mesh.positions[f[1]]),
+       glm::dvec3(mesh.positions[f[2]])},
+      zMin);
 }
 
 struct Rect2 {
@@ -179,7 +163,7 @@ Checked expectSuperset(const TetMesh& mesh, const MeshTopology& topo, const Spat
 // Cameras around the mesh: random directions at the framing distance (perspective and
 // parallel), one close enough that the near region cuts the mesh, one with a near depth.
 std::vector<Camera> camerasAround(const TetMesh& mesh, unsigned seed, int count) {
-  const Bounds3 bounds = boundsOf(mesh);
+  const Bounds3 bounds = meshBounds(mesh);
   const glm::dvec3 centre = 0.5 * (bounds.lo + bounds.hi);
   const double radius = 0.5 * glm::length(bounds.hi - bounds.lo);
   std::mt19937 rng(seed);
@@ -458,7 +442,7 @@ SceneData sceneOf(TetMesh mesh) {
   auto shared = std::make_shared<const TetMesh>(std::move(mesh));
   data.topology = std::make_shared<const MeshTopology>(buildTopology(*shared));
   data.scalars = &shared->fields.at(0);
-  data.bounds = boundsOf(*shared);
+  data.bounds = meshBounds(*shared);
   data.mesh = std::move(shared);
   data.transferFunction =
       TransferFunction({{0.2, {0.1, 0.2, 0.9}}, {0.55, {0.9, 0.8, 0.1}}, {1.0, {0.9, 0.1, 0.1}}},

@@ -14,6 +14,7 @@
 
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
+#include "datasets/scene_loader.h"
 #include "engine/error.h"
 #include "engine/renderer.h"
 #include "tests/support/test_support.h"
@@ -31,22 +32,12 @@ constexpr double kSilhouetteDistancePx = 1e-3;
 // Closed forms: a few float composites and float depths per ray (ulp 6e-8) stay far below this.
 constexpr float kClosedFormTolerance = 2e-5f;
 
-Bounds3 boundsOf(const TetMesh& mesh) {
-  Bounds3 b;
-  b.lo = b.hi = glm::dvec3(mesh.positions.at(0));
-  for (const glm::vec3& p : mesh.positions) {
-    b.lo = glm::min(b.lo, glm::dvec3(p));
-    b.hi = glm::max(b.hi, glm::dvec3(p));
-  }
-  return b;
-}
-
 SceneData sceneOf(TetMesh mesh, TransferFunction tf) {
   SceneData data;
   auto shared = std::make_shared<const TetMesh>(std::move(mesh));
   data.topology = std::make_shared<const MeshTopology>(buildTopology(*shared));
   data.scalars = &shared->fields.at(0);
-  data.bounds = boundsOf(*shared);
+  data.bounds = meshBounds(*shared);
   data.mesh = std::move(shared);
   data.transferFunction = std::move(tf);
   return data;
@@ -340,14 +331,14 @@ void expectViewsMatchReference(const SceneData& data, const std::string& name) {
 
 TEST(ZSweepVsReference, BuiltInSpxStyleMesh) {
   const TetMesh mesh = makeSpxStyleMesh();
-  const double diagonal = glm::length(boundsOf(mesh).hi - boundsOf(mesh).lo);
+  const double diagonal = glm::length(meshBounds(mesh).hi - meshBounds(mesh).lo);
   expectViewsMatchReference(sceneOf(mesh, varyingTf(0.15 * diagonal)), "spx_style");
 }
 
 TEST(ZSweepVsReference, RealSpx) {
   VF_REAL_DATA_OR_SKIP(path, "spx/spx.off");
   const TetMesh mesh = readOffMesh(path);
-  const double diagonal = glm::length(boundsOf(mesh).hi - boundsOf(mesh).lo);
+  const double diagonal = glm::length(meshBounds(mesh).hi - meshBounds(mesh).lo);
   expectViewsMatchReference(sceneOf(mesh, varyingTf(0.15 * diagonal)), "spx");
 }
 
@@ -367,7 +358,7 @@ TEST(ZSweepVsReference, LinearRampBoxWithTies) {
 
 TEST(ZSweepVsReference, CameraInsideTheSpxStyleMesh) {
   const TetMesh mesh = makeSpxStyleMesh();
-  const Bounds3 b = boundsOf(mesh);
+  const Bounds3 b = meshBounds(mesh);
   const double diagonal = glm::length(b.hi - b.lo);
   const SceneData data = sceneOf(mesh, varyingTf(0.15 * diagonal));
   // A point inside the mesh: the centroid of a tet in the middle of the list.

@@ -15,6 +15,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "datasets/scene_loader.h"
 #include "engine/error.h"
 #include "engine/renderer.h"
 #include "tests/support/geometry.h"
@@ -53,22 +54,12 @@ inline std::string methodName(const ::testing::TestParamInfo<MeshMethod>& info) 
   return info.param.name;
 }
 
-inline Bounds3 boundsOf(const TetMesh& mesh) {
-  Bounds3 b;
-  b.lo = b.hi = glm::dvec3(mesh.positions.at(0));
-  for (const auto& p : mesh.positions) {
-    b.lo = glm::min(b.lo, glm::dvec3(p));
-    b.hi = glm::max(b.hi, glm::dvec3(p));
-  }
-  return b;
-}
-
 inline SceneData meshScene(TetMesh mesh, const TransferFunction& tf) {
   SceneData data;
   auto shared = std::make_shared<const TetMesh>(std::move(mesh));
   data.topology = std::make_shared<const MeshTopology>(buildTopology(*shared));
   data.scalars = &shared->fields[0];
-  data.bounds = boundsOf(*shared);
+  data.bounds = meshBounds(*shared);
   data.mesh = shared;
   data.transferFunction = tf;
   return data;

@@ -68,4 +68,20 @@ inline bool polygonTouchesRect(const std::vector<glm::dvec2>& poly, double x0, d
   return true;
 }
 
+// The part of a triangle at view depth >= zMin, projected: a convex polygon (maybe empty).
+inline std::vector<glm::dvec2> visibleProjection(const View& view,
+                                                 const std::array<glm::dvec3, 3>& tri,
+                                                 double zMin) {
+  std::vector<glm::dvec3> poly;
+  for (int k = 0; k < 3; ++k) {
+    const glm::dvec3 a = tri[k], b = tri[(k + 1) % 3];
+    const double za = view.depth(a), zb = view.depth(b);
+    if (za >= zMin) poly.push_back(a);
+    if ((za >= zMin) != (zb >= zMin)) poly.push_back(a + (zMin - za) / (zb - za) * (b - a));
+  }
+  std::vector<glm::dvec2> out;
+  for (const glm::dvec3& p : poly) out.push_back(view.project(p));
+  return out;
+}
+
 }  // namespace vf::test

@@ -11,6 +11,7 @@
 #include <glm/geometric.hpp>
 
 #include "datasets/generators.h"
+#include "datasets/scene_loader.h"
 #include "engine/camera.h"
 #include "engine/mesh.h"
 #include "engine/spatial_index.h"
@@ -19,42 +20,16 @@
 namespace vf {
 namespace {
 
-Bounds3 boundsOf(const TetMesh& mesh) {
-  Bounds3 b;
-  if (mesh.positions.empty()) return b;
-  b.lo = b.hi = glm::dvec3(mesh.positions[0]);
-  for (const glm::vec3& p : mesh.positions) {
-    b.lo = glm::min(b.lo, glm::dvec3(p));
-    b.hi = glm::max(b.hi, glm::dvec3(p));
-  }
-  return b;
-}
-
-// The part of a face at view depth >= zMin, projected: a convex polygon (maybe empty).
-std::vector<glm::dvec2> visibleProjection(const View& view, const std::array<glm::dvec3, 3>& tri,
-                                          double zMin) {
-  std::vector<glm::dvec3> poly;
-  for (int k = 0; k < 3; ++k) {
-    const glm::dvec3 a = tri[k], b = tri[(k + 1) % 3];
-    const double za = view.depth(a), zb = view.depth(b);
-    if (za >= zMin) poly.push_back(a);
-    if ((za >= zMin) != (zb >= zMin)) poly.push_back(a + (zMin - za) / (zb - za) * (b - a));
-  }
-  std::vector<glm::dvec2> out;
-  for (const glm::dvec3& p : poly) out.push_back(view.project(p));
-  return out;
-}
-
 // Conservative screen bounds per face, standing in for face setup (for the `none` index).
 std::vector<ScreenRect> faceRects(const View& view, const TetMesh& mesh, const MeshTopology& topo,
                                   double zMin) {
   std::vector<ScreenRect> rects;
   for (const TriFace& f : topo.faces) {
     const auto poly =
-        visibleProjection(view,
-                          {glm::dvec3(mesh.positions[f[0]]), glm::dvec3(mesh.positions[f[1]]),
-                           glm::dvec3(mesh.positions[f[2]])},
-                          zMin);
+        test::visibleProjection(view,
+                                {glm::dvec3(mesh.positions[f[0]]), glm::dvec3(mesh.positions[f[1]]),
+                                 glm::dvec3(mesh.positions[f[2]])},
+                                zMin);
     if (poly.empty()) {
       rects.push_back({0, 0, 0, 0});
       continue;
@@ -87,10 +62,10 @@ Checked expectSuperset(const TetMesh& mesh, const MeshTopology& topo, const Spat
   std::vector<std::vector<glm::dvec2>> projected;
   for (const TriFace& f : topo.faces) {
     projected.push_back(
-        visibleProjection(view,
-                          {glm::dvec3(mesh.positions[f[0]]), glm::dvec3(mesh.positions[f[1]]),
-                           glm::dvec3(mesh.positions[f[2]])},
-                          zMin));
+        test::visibleProjection(view,
+                                {glm::dvec3(mesh.positions[f[0]]), glm::dvec3(mesh.positions[f[1]]),
+                                 glm::dvec3(mesh.positions[f[2]])},
+                                zMin));
   }
   Checked checked;
   std::vector<int32_t> faces;
@@ -135,7 +110,7 @@ TEST_P(IndexSuperset, SpxStyleMeshFromSeveralCameras) {
   const TetMesh mesh = makeSpxStyleMesh();
   const MeshTopology topo = buildTopology(mesh);
   const auto index = makeIndex(mesh, topo, GetParam(), 32, 12);
-  const Bounds3 bounds = boundsOf(mesh);
+  const Bounds3 bounds = meshBounds(mesh);
   const glm::dvec3 centre = 0.5 * (bounds.lo + bounds.hi);
   std::mt19937 rng(20240601);  // fixed seed: failures name the camera number
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
