@@ -5,6 +5,14 @@
 
 namespace vf {
 
+void Integrator::integrateBatch(std::span<const SegmentRequest> requests,
+                                glm::vec4* results) const {
+  for (std::size_t i = 0; i < requests.size(); ++i) {
+    const SegmentRequest& r = requests[i];
+    results[i] = glm::vec4(integrate(r.scalarFront, r.scalarBack, r.lengthWorld));
+  }
+}
+
 std::unique_ptr<Integrator> makeIntegrator(const TransferFunction& tf,
                                            const IntegratorOptions& options) {
   switch (options.kind) {

@@ -1,6 +1,7 @@
 #pragma once
 // Ray-segment integrators shared by every mesh method (DESIGN.md "Optical model").
 #include <memory>
+#include <span>
 
 #include <glm/vec4.hpp>
 
@@ -8,6 +9,13 @@
 #include "engine/transfer_function.h"
 
 namespace vf {
+
+// One segment of a batch (Integrator::integrateBatch).
+struct SegmentRequest {
+  double scalarFront;
+  double scalarBack;
+  double lengthWorld;
+};
 
 // Emission-absorption of one straight segment inside one cell, the scalar linear along it.
 // Returns premultiplied RGBA (rgb = emitted intensity, a = 1 - transmittance). Implementations are
@@ -17,6 +25,9 @@ class Integrator {
   virtual ~Integrator() = default;
   // scalarFront at the entry, scalarBack at the exit, lengthWorld >= 0 in world units.
   virtual glm::dvec4 integrate(double scalarFront, double scalarBack, double lengthWorld) const = 0;
+  // results[i] = glm::vec4(integrate(requests[i])) for every i, bit for bit. The kinds override it
+  // to spare a virtual call per segment and let the CPU overlap independent segments.
+  virtual void integrateBatch(std::span<const SegmentRequest> requests, glm::vec4* results) const;
 };
 
 // The one factory for integrators (exact, partial, preintegrated, midpoint).

@@ -11,6 +11,9 @@ class ExactIntegrator final : public Integrator {
   glm::dvec4 integrate(double scalarFront, double scalarBack, double lengthWorld) const override {
     return integrateSplit(pieces_, scalarFront, scalarBack, lengthWorld, ExactPieceRule{});
   }
+  void integrateBatch(std::span<const SegmentRequest> requests, glm::vec4* results) const override {
+    integrateSplitBatch(pieces_, requests, results, ExactPieceRule{});
+  }
 
  private:
   TfPieces pieces_;
@@ -23,6 +26,9 @@ class MidpointIntegrator final : public Integrator {
   explicit MidpointIntegrator(const TransferFunction& tf) : pieces_(tf) {}
   glm::dvec4 integrate(double scalarFront, double scalarBack, double lengthWorld) const override {
     return integrateSplit(pieces_, scalarFront, scalarBack, lengthWorld, MidpointPieceRule{});
+  }
+  void integrateBatch(std::span<const SegmentRequest> requests, glm::vec4* results) const override {
+    integrateSplitBatch(pieces_, requests, results, MidpointPieceRule{});
   }
 
  private:

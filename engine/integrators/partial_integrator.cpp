@@ -76,6 +76,9 @@ class PartialIntegrator final : public Integrator {
   glm::dvec4 integrate(double scalarFront, double scalarBack, double lengthWorld) const override {
     return integrateSplit(pieces_, scalarFront, scalarBack, lengthWorld, PartialPieceRule{&table_});
   }
+  void integrateBatch(std::span<const SegmentRequest> requests, glm::vec4* results) const override {
+    integrateSplitBatch(pieces_, requests, results, PartialPieceRule{&table_});
+  }
 
  private:
   TfPieces pieces_;

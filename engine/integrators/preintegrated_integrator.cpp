@@ -72,6 +72,9 @@ class PreintegratedIntegrator final : public Integrator {
     compositeUnder(acc, part(previousS, sb, (1.0 - previousX) * lengthWorld));
     return acc;
   }
+  void integrateBatch(std::span<const SegmentRequest> requests, glm::vec4* results) const override {
+    integrateEach(*this, requests, results);
+  }
 
  private:
   // A part that lies wholly on one side of s0, wholly on one side of s1.
@@ -93,9 +96,11 @@ class PreintegratedIntegrator final : public Integrator {
 
   glm::dvec4 lookup(double sf, double sb, double length) const {
     const double maxIndex = size_ - 1;
-    const double x = std::clamp((sf - s0_) / scalarStep_, 0.0, maxIndex);
-    const double y = std::clamp((sb - s0_) / scalarStep_, 0.0, maxIndex);
-    const double z = std::clamp(length / lengthStep_, 0.0, maxIndex);
+    // NaN (a NaN scalar) becomes 0: std::clamp would keep it and the index cast would be undefined.
+    auto toIndex = [maxIndex](double v) { return v > 0.0 ? std::min(v, maxIndex) : 0.0; };
+    const double x = toIndex((sf - s0_) / scalarStep_);
+    const double y = toIndex((sb - s0_) / scalarStep_);
+    const double z = toIndex(length / lengthStep_);
     const int i = std::min(static_cast<int>(x), size_ - 2);
     const int j = std::min(static_cast<int>(y), size_ - 2);
     const int k = std::min(static_cast<int>(z), size_ - 2);

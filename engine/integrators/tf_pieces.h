@@ -2,11 +2,13 @@
 // The transfer function as the integrators see it: color and extinction at every breakpoint,
 // linear between breakpoints, constant outside them, and the splitting of a segment at the
 // breakpoints it crosses (DESIGN.md "Optical model").
+#include <span>
 #include <vector>
 
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "engine/integrator.h"
 #include "engine/transfer_function.h"
 
 namespace vf::detail {
@@ -14,6 +16,15 @@ namespace vf::detail {
 struct TfSample {
   glm::dvec3 color{0.0};
   double tau = 0.0;  // extinction per world unit
+};
+
+// What integrateSplit needs of one end of a segment: the scalar, its place among the breakpoints
+// and its sample, so that consecutive segments of a ray can share their common end.
+struct TfPoint {
+  double scalar = 0.0;
+  int below = 0;      // breakpoints strictly below scalar
+  int atOrBelow = 0;  // breakpoints at or below scalar
+  TfSample sample;
 };
 
 class TfPieces {
@@ -56,6 +67,13 @@ class TfPieces {
     return {lo.color + t * (hi.color - lo.color), lo.tau + t * (hi.tau - lo.tau)};
   }
   TfSample sample(double s) const { return sample(s, countAtOrBelow(s)); }
+  TfPoint point(double s) const {
+    TfPoint p;
+    p.scalar = s;
+    counts(s, p.below, p.atOrBelow);
+    p.sample = sample(s, p.atOrBelow);
+    return p;
+  }
 
  private:
   std::vector<double> scalars_;
@@ -71,33 +89,30 @@ inline void compositeUnder(glm::dvec4& acc, const glm::dvec4& piece) {
   acc += transmittance * piece;
 }
 
-// Integrates a segment (scalar linear from sf to sb over lengthWorld) by cutting it at every
-// breakpoint strictly between sf and sb and compositing rule(front, back, pieceLength) front to
-// back. On each piece color and extinction are linear in the distance, as every rule assumes.
+// Integrates a segment (scalar linear from front to back over lengthWorld) by cutting it at every
+// breakpoint strictly between the two scalars and compositing rule(front, back, pieceLength) front
+// to back. On each piece color and extinction are linear in the distance, as every rule assumes.
 template <class PieceRule>
-glm::dvec4 integrateSplit(const TfPieces& tf, double sf, double sb, double lengthWorld,
-                          const PieceRule& rule) {
+glm::dvec4 integrateSplit(const TfPieces& tf, const TfPoint& front, const TfPoint& back,
+                          double lengthWorld, const PieceRule& rule) {
   if (!(lengthWorld > 0.0)) return glm::dvec4(0.0);
-  int belowFront = 0, upperFront = 0, belowBack = 0, upperBack = 0;
-  tf.counts(sf, belowFront, upperFront);
-  tf.counts(sb, belowBack, upperBack);
-  const TfSample front = tf.sample(sf, upperFront);
+  const double sf = front.scalar, sb = back.scalar;
   int first = 0;  // breakpoints strictly between sf and sb, in the order the ray meets them
   int last = 0;
   int step = 1;
   if (sf < sb) {
-    first = upperFront;
-    last = belowBack;
+    first = front.atOrBelow;
+    last = back.below;
   } else if (sb < sf) {
-    first = belowFront - 1;
-    last = upperBack - 1;
+    first = front.below - 1;
+    last = back.atOrBelow - 1;
     step = -1;
   }
-  if (first == last) return rule(front, tf.sample(sb, upperBack), lengthWorld);
+  if (first == last) return rule(front.sample, back.sample, lengthWorld);
 
   const double invRange = 1.0 / (sb - sf);
   glm::dvec4 acc(0.0);
-  TfSample previous = front;
+  TfSample previous = front.sample;
   double previousX = 0.0;
   for (int i = first; i != last; i += step) {
     const double x = (tf.scalar(i) - sf) * invRange;
@@ -105,8 +120,31 @@ glm::dvec4 integrateSplit(const TfPieces& tf, double sf, double sb, double lengt
     previous = tf.at(i);
     previousX = x;
   }
-  compositeUnder(acc, rule(previous, tf.sample(sb), (1.0 - previousX) * lengthWorld));
+  compositeUnder(acc, rule(previous, back.sample, (1.0 - previousX) * lengthWorld));
   return acc;
+}
+
+template <class PieceRule>
+glm::dvec4 integrateSplit(const TfPieces& tf, double sf, double sb, double lengthWorld,
+                          const PieceRule& rule) {
+  if (!(lengthWorld > 0.0)) return glm::dvec4(0.0);
+  return integrateSplit(tf, tf.point(sf), tf.point(sb), lengthWorld, rule);
+}
+
+// Integrator::integrateBatch of the kinds built on integrateSplit: the same results, with the end
+// a segment shares with the previous one (consecutive segments of a ray) evaluated once.
+template <class PieceRule>
+void integrateSplitBatch(const TfPieces& tf, std::span<const SegmentRequest> requests,
+                         glm::vec4* results, const PieceRule& rule) {
+  TfPoint back;
+  bool haveBack = false;
+  for (std::size_t i = 0; i < requests.size(); ++i) {
+    const SegmentRequest& r = requests[i];
+    const TfPoint front = haveBack && r.scalarFront == back.scalar ? back : tf.point(r.scalarFront);
+    back = tf.point(r.scalarBack);
+    haveBack = true;
+    results[i] = glm::vec4(integrateSplit(tf, front, back, r.lengthWorld, rule));
+  }
 }
 
 }  // namespace vf::detail

@@ -37,6 +37,10 @@ constexpr std::size_t kPrefetchAhead = 8;
 // target Z (a face spanning the whole depth would otherwise postpone every flush).
 constexpr std::size_t kGuardEntriesPerPixel = 16;
 
+// Segments integrated in one batch: enough to keep the integrator's loop busy, few enough to stay
+// in L1 with their results.
+constexpr std::size_t kBatchSegments = 512;
+
 struct Edge {
   double ax, ay, bx, by;
   double slope;  // (bx - ax) / (by - ay), unused for horizontal edges
@@ -101,7 +105,11 @@ class TileSweep {
     notePeak();
     const Stopwatch watch;
     const std::size_t n = tile_.pixels();
-    for (std::size_t p = 0; p < n; ++p) advance(static_cast<int32_t>(p), kInfinity);
+    for (std::size_t p = 0; p < n; ++p) {
+      advance(static_cast<int32_t>(p), kInfinity);
+      if (s_.requests.size() >= kBatchSegments) compositeRequests();
+    }
+    compositeRequests();
     counters_.compositeSeconds += watch.seconds();
   }
 
@@ -118,6 +126,8 @@ class TileSweep {
       list.touched = 0;
     }
     s_.touched.clear();
+    s_.requests.clear();
+    s_.requestPixels.clear();
     s_.itemCells.resize(itemCount_);
     s_.lengthPerDepth.resize(n);
     std::fill(out_.begin(), out_.end(), glm::vec4(0.f));
@@ -241,9 +251,31 @@ class TileSweep {
     for (const int32_t p : s_.touched) {
       s_.pixels[p].touched = 0;
       advance(p, sweepZ);
+      if (s_.requests.size() >= kBatchSegments) compositeRequests();
     }
+    compositeRequests();
     s_.touched.clear();
     counters_.compositeSeconds += watch.seconds();
+  }
+
+  // Integrates the pending segments and composites each under its pixel, in walk order. A pixel's
+  // segments are all requested by one advance call, so batch boundaries never reorder them, and
+  // the opacity test is the one a segment-by-segment walk would make: the image is the same.
+  void compositeRequests() {
+    const std::size_t n = s_.requests.size();
+    if (n == 0) return;
+    s_.requestColors.resize(n);
+    ctx_.integrator.integrateBatch(s_.requests, s_.requestColors.data());
+    for (std::size_t k = 0; k < n; ++k) {
+      glm::vec4& acc = out_[s_.requestPixels[k]];
+      // Once opaque, nothing behind changes the pixel (the update would add exact zeros).
+      if (acc.a < 1.0f) {
+        compositeUnder(acc, s_.requestColors[k]);
+        ++counters_.segments;
+      }
+    }
+    s_.requests.clear();
+    s_.requestPixels.clear();
   }
 
   // Inside a cell: an entry on one of its faces (its exit). Outside: a boundary face or a
@@ -263,7 +295,8 @@ class TileSweep {
   // pending entry (in (depth, face) order) that continues the walk.
   void advance(int32_t pixel, float finalZ) {
     PixelList& list = s_.pixels[pixel];
-    glm::vec4& acc = out_[pixel];
+    // Opaque before this flush: its segments need not even be integrated.
+    const bool opaque = !(out_[pixel].a < 1.0f);
     for (;;) {
       if (list.count == 0) return;
       PixelEntry e{};
@@ -306,11 +339,9 @@ class TileSweep {
       if (list.cell >= 0) {
         const double length = (static_cast<double>(e.depth) - static_cast<double>(list.lastDepth)) *
                               s_.lengthPerDepth[pixel];
-        // Once opaque, nothing behind changes the pixel (the update would add exact zeros).
-        if (length > 0.0 && acc.a < 1.0f) {
-          const glm::dvec4 c = ctx_.integrator.integrate(list.lastScalar, e.scalar, length);
-          compositeUnder(acc, glm::vec4(c));
-          ++counters_.segments;
+        if (length > 0.0 && !opaque) {
+          s_.requests.push_back(SegmentRequest{list.lastScalar, e.scalar, length});
+          s_.requestPixels.push_back(pixel);
         }
       }
       // Inside the mesh the ray's depth never goes back: an entry that sorts behind the last

@@ -180,6 +180,10 @@ struct SweepScratch {
   std::vector<int32_t> touched;
   std::vector<double> lengthPerDepth;
   std::vector<std::array<int32_t, 2>> itemCells;  // cells of each face of the sweep order
+  // Segments found by the walk and not yet composited, with their pixels, in walk order.
+  std::vector<SegmentRequest> requests;
+  std::vector<int32_t> requestPixels;
+  std::vector<glm::vec4> requestColors;
 };
 
 // Frame-wide context of the tile passes.

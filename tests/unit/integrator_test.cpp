@@ -2,6 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -333,6 +336,47 @@ TEST(IntegratorPreintegrated, LongSegmentsAndOutOfRangeScalarsAreHandled) {
   // 40 units of length are cut into parts of at most 1 unit (4 / max tau); each part errs by
   // at most 1.0 h_s (the bound above) and sits behind the transmittance of the parts before it.
   for (int c = 0; c < 4; ++c) EXPECT_NEAR(p[c], e[c], 2.0 / 63) << c;
+}
+
+TEST(IntegratorBatch, EveryKindGivesItsSegmentBySegmentResultsBitForBit) {
+  // The renderers integrate in batches whose consecutive segments share an end (the ray's path
+  // through consecutive cells); the batch must not change a single bit of any result. The
+  // sequence mixes shared and unshared ends, breakpoint crossings both ways, zero and negative
+  // lengths, scalars outside the range, repeated values and NaN.
+  const TransferFunction tf = rainbow();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<SegmentRequest> requests = {
+      {0.1, 0.3, 0.5},  {0.3, 0.35, 0.2}, {0.35, 0.9, 1.5}, {0.9, 0.9, 0.0},  {0.9, 0.2, -1.0},
+      {0.2, -0.5, 2.0}, {-0.5, 1.7, 3.0}, {0.4, 0.4, 0.7},  {0.4, nan, 0.3},  {nan, 0.6, 0.3},
+      {0.6, 0.5, 1e-9}, {0.5, 0.5, 1e3},  {0.0, 1.0, 0.25}, {1.0, 0.0, 0.25}, {0.25, 0.75, 4.0}};
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> scalar(-0.2, 1.2), length(0.0, 2.0);
+  double previous = 0.5;
+  for (int i = 0; i < 500; ++i) {
+    const double next = scalar(rng);
+    requests.push_back({i % 3 == 0 ? scalar(rng) : previous, next, length(rng)});
+    previous = next;
+  }
+  for (const IntegratorKind k : {IntegratorKind::Exact, IntegratorKind::Midpoint,
+                                 IntegratorKind::Partial, IntegratorKind::Preintegrated}) {
+    IntegratorOptions options = kind(k);
+    options.partialTableSize = 64;
+    options.preintegratedTableSize = 16;
+    const auto integrator = makeIntegrator(tf, options);
+    std::vector<glm::vec4> batch(requests.size());
+    integrator->integrateBatch(requests, batch.data());
+    for (std::size_t i = 0; i < requests.size(); ++i) {
+      const SegmentRequest& r = requests[i];
+      const glm::vec4 one(integrator->integrate(r.scalarFront, r.scalarBack, r.lengthWorld));
+      for (int c = 0; c < 4; ++c) {
+        // Compared as bits: NaN inputs must give the same output both ways too.
+        uint32_t a = 0, b = 0;
+        std::memcpy(&a, &batch[i][c], sizeof a);
+        std::memcpy(&b, &one[c], sizeof b);
+        EXPECT_EQ(a, b) << "kind " << static_cast<int>(k) << " segment " << i << " channel " << c;
+      }
+    }
+  }
 }
 
 }  // namespace
