@@ -18,6 +18,8 @@
 #include <cmath>
 #include <limits>
 
+#include <glm/geometric.hpp>
+
 #include "engine/stats.h"
 #include "passes/zsweep/zsweep_types.h"
 
@@ -60,6 +62,7 @@ class TileSweep {
 
   void run(std::span<const SweepItem> order) {
     itemCount_ = order.size();
+    order_ = order;
     reset();
     float targetZ = -kInfinity;
     std::size_t i = 0;
@@ -278,6 +281,34 @@ class TileSweep {
     s_.requestPixels.clear();
   }
 
+  // The cell of the face of sweep item `item` that the pixel's ray crosses it from (the one on
+  // the eye's side of its plane), or -1 (outside) when that is no cell, the face is a
+  // pseudo-face, or the ray runs in its plane.
+  int32_t nearSideCell(int32_t pixel, int32_t item) const {
+    if (item < 0) return -1;
+    const auto& cells = s_.itemCells[item];
+    const int32_t face = order_[item].face;
+    if (cells[0] < 0 || static_cast<std::size_t>(face) >= setup_.faceCount) return -1;
+    const TriFace& tri = ctx_.topology.faces[face];
+    const glm::dvec3 p0(ctx_.mesh.positions[tri[0]]);
+    const glm::dvec3 normal = glm::cross(glm::dvec3(ctx_.mesh.positions[tri[1]]) - p0,
+                                         glm::dvec3(ctx_.mesh.positions[tri[2]]) - p0);
+    const int w = tile_.width();
+    const Ray ray = ctx_.view.pixelRay(tile_.x0 + pixel % w, tile_.y0 + pixel / w);
+    const double along = glm::dot(normal, ray.direction);
+    if (along == 0.0) return -1;
+    for (const int32_t cell : cells) {
+      if (cell < 0) continue;
+      for (const int32_t v : ctx_.mesh.tets[cell]) {
+        if (v == tri[0] || v == tri[1] || v == tri[2]) continue;
+        const double side = glm::dot(normal, glm::dvec3(ctx_.mesh.positions[v]) - p0);
+        // The ray leaves the cell lying against its direction.
+        if (side * along < 0.0) return cell;
+      }
+    }
+    return -1;
+  }
+
   // Inside a cell: an entry on one of its faces (its exit). Outside: a boundary face or a
   // pseudo-face (whose one cell makes it look like a boundary face).
   bool continuesWalk(const PixelEntry& e, int32_t cell) const {
@@ -326,10 +357,14 @@ class TileSweep {
         }
       }
       if (!found) {
-        // Only inconsistent input (a cell whose exit was never hit) gets here with a cell; the
-        // rest of the ray is then walked as if it were outside.
+        // Stuck in a cell whose exit was never hit: the start and the faces behind disagree on
+        // which side of a face containing the ray it runs (an eye in the plane of interior
+        // faces, where rounding decides the side of each face separately), or the input is
+        // inconsistent. Once every entry is final, the walk goes on from the cell that the
+        // first pending entry's face has on the ray's near side: the ray runs in the closure of
+        // both, so its chord and scalars are the same.
         if (finalZ == kInfinity && list.cell >= 0) {
-          list.cell = -1;
+          list.cell = nearSideCell(pixel, list.count > 0 ? list.inlineEntries[0].item : -1);
           continue;
         }
         return;
@@ -508,6 +543,7 @@ class TileSweep {
   SweepCounters& counters_;
   std::span<glm::vec4> out_;
   std::size_t itemCount_ = 0;
+  std::span<const SweepItem> order_;
 };
 
 }  // namespace

@@ -124,8 +124,8 @@ class ZSweepRenderer final : public Renderer {
     image.height = view.heightPx();
     resizeLarge(image.pixels, static_cast<std::size_t>(image.width) * image.height);
 
-    const detail::TileContext context{setup,   *data_.topology, view,
-                                      *index_, *integrator_,    options_.earlyCompositing};
+    const detail::TileContext context{setup,   *data_.mesh,  *data_.topology,          view,
+                                      *index_, *integrator_, options_.earlyCompositing};
     std::vector<StageSpec> stages;
     stages.push_back({"query", 0, false, [&](std::size_t t) {
                         detail::queryTile(context, tiles[t], scratch_.local(), counters.local(),

@@ -189,6 +189,7 @@ struct SweepScratch {
 // Frame-wide context of the tile passes.
 struct TileContext {
   const FrameSetup& setup;
+  const TetMesh& mesh;
   const MeshTopology& topology;
   const View& view;
   const SpatialIndex& index;
