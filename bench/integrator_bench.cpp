@@ -54,6 +54,35 @@ void integrate(benchmark::State& state, IntegratorKind kind, bool withinOnePiece
   state.SetItemsProcessed(state.iterations());
 }
 
+// Segments as the ZSWEEP walk hands them over (Integrator::integrateBatch): chained along rays
+// (each front scalar the previous back one), thin (lengths 0.002 - 0.05: optical depths below 0.1,
+// as for 99% of the segments of SPX at 1024^2), 512 per batch.
+void integrateBatch(benchmark::State& state, IntegratorKind kind) {
+  IntegratorOptions options;
+  options.kind = kind;
+  const auto integrator = makeIntegrator(spxTf(), options);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> start(0.2, 1.0), delta(-0.02, 0.02), length(0.002, 0.05);
+  std::vector<SegmentRequest> requests;
+  double scalar = start(rng);
+  while (requests.size() < 512) {
+    const double next = std::clamp(scalar + delta(rng), 0.2, 1.0);
+    requests.push_back({scalar, next, length(rng)});
+    scalar = requests.size() % 16 == 0 ? start(rng) : next;  // a new ray every 16 segments
+  }
+  std::vector<glm::vec4> results(requests.size());
+  for (auto _ : state) {
+    integrator->integrateBatch(requests, results.data());
+    benchmark::DoNotOptimize(results.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(requests.size()));
+}
+
+BENCHMARK_CAPTURE(integrateBatch, exact_thin_chained, IntegratorKind::Exact);
+BENCHMARK_CAPTURE(integrateBatch, partial_thin_chained, IntegratorKind::Partial);
+BENCHMARK_CAPTURE(integrateBatch, midpoint_thin_chained, IntegratorKind::Midpoint);
+
 BENCHMARK_CAPTURE(integrate, exact_one_piece, IntegratorKind::Exact, true);
 BENCHMARK_CAPTURE(integrate, exact_mixed, IntegratorKind::Exact, false);
 BENCHMARK_CAPTURE(integrate, partial_one_piece, IntegratorKind::Partial, true);

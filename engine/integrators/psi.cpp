@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 
+#include "engine/integrators/psi_thin.h"
+
 namespace vf::detail {
 namespace {
 
@@ -11,25 +13,6 @@ constexpr double kSqrtPiOver2 = 0.886226925452758014;  // sqrt(pi) / 2
 constexpr double kInvSqrtPi = 0.564189583547756287;    // 1 / sqrt(pi)
 // Optical depths beyond this are opaque to double precision; clamping keeps every product finite.
 constexpr double kMaxDepth = 1e150;
-// Below this total depth 1 - Psi is its series in T and c with kSeriesOrder moments, and alpha
-// its Taylor polynomial: no transcendental function, for the thin pieces that most segments are.
-// Since 0 <= p <= T < 1 the moments are below T^n and the series alternates with decreasing
-// terms, and 1 - Psi >= T / 4, so the relative error is below 4 T^8 / 9! < 1.2e-13.
-constexpr double kSeriesDepth = 0.1;
-constexpr int kSeriesOrder = 8;
-// Below this total depth four moments suffice (relative error <= T^4 / 40 < 3e-14).
-constexpr double kShortSeriesDepth = 1e-3;
-constexpr double kInv3 = 1.0 / 3.0;
-constexpr double kInv6 = 1.0 / 6.0;
-constexpr double kInv15 = 1.0 / 15.0;
-constexpr double kInv24 = 1.0 / 24.0;
-constexpr double kInv30 = 1.0 / 30.0;
-constexpr double kInv35 = 1.0 / 35.0;
-constexpr double kInv70 = 1.0 / 70.0;
-constexpr double kInv140 = 1.0 / 140.0;
-constexpr double kInv630 = 1.0 / 630.0;
-// Taylor terms of alpha = 1 - e^-T kept: the first dropped one, T^11 / 11!, is below 3e-18 T.
-constexpr int kAlphaOrder = 10;
 // Up to this total depth Psi is exp(c/4 - T/2) times the polynomial Q (see psiPolynomial).
 constexpr double kPolynomialDepth = 0.5;
 // |c| below this fraction of T: first order in c (the neglected c^2 term is < 1e-16 relative).
@@ -63,52 +46,6 @@ constexpr QCoefficients makeQCoefficients() {
 }
 
 constexpr QCoefficients kQ = makeQCoefficients();
-
-// 1 - Psi = sum_{n>=1} (-1)^(n+1) M_n / n! with the moments M_n = int_0^1 p^n of
-// p = T x - c x (1 - x), which the Beta integrals give as
-// M_n = sum_k C(n, k) (-c)^k T^(n-k) n! k! / (n + k + 1)!. s[k][j] is the coefficient of
-// c^k T^j in 1 - Psi (n = j + k).
-struct SeriesCoefficients {
-  std::array<std::array<double, kSeriesOrder + 1>, kSeriesOrder + 1> s{};
-  std::array<double, kAlphaOrder + 1> alpha{};
-};
-
-constexpr SeriesCoefficients makeSeriesCoefficients() {
-  SeriesCoefficients c;
-  for (int n = 1; n <= kSeriesOrder; ++n) {
-    for (int k = 0; k <= n; ++k) {
-      const double sign = (n + 1 + k) % 2 == 0 ? 1.0 : -1.0;
-      c.s[k][n - k] = sign * factorial(n) / (factorial(n - k) * factorial(n + k + 1));
-    }
-  }
-  for (int n = 1; n <= kAlphaOrder; ++n) c.alpha[n] = (n % 2 == 1 ? 1.0 : -1.0) / factorial(n);
-  return c;
-}
-
-constexpr SeriesCoefficients kSeries = makeSeriesCoefficients();
-
-double alphaSeries(double total) {
-  double sum = 0.0;
-#pragma GCC unroll 10
-  for (int n = kAlphaOrder; n >= 1; --n) sum = sum * total + kSeries.alpha[n];
-  return sum * total;
-}
-
-double oneMinusPsiSeries(double total, double c) {
-  // Inner Horner in T per power of c (independent chains), outer Horner in c.
-  std::array<double, kSeriesOrder + 1> q{};
-#pragma GCC unroll 9
-  for (int k = 0; k <= kSeriesOrder; ++k) {
-    double inner = 0.0;
-#pragma GCC unroll 9
-    for (int j = kSeriesOrder - k; j >= 0; --j) inner = inner * total + kSeries.s[k][j];
-    q[k] = inner;
-  }
-  double sum = 0.0;
-#pragma GCC unroll 9
-  for (int k = kSeriesOrder; k >= 0; --k) sum = sum * c + q[k];
-  return sum;
-}
 
 double psiPolynomial(double total, double c) {
   const double u = 0.25 * total * total;
@@ -196,14 +133,16 @@ PsiTerms psiTerms(double a, double b) {
   if (!(total > 0.0)) return r;
   // Written as p(x) = a x + c x^2 = T x - c x (1 - x), the exponent of Psi.
   const double c = 0.5 * (b - a);
-  if (total < kShortSeriesDepth) {
-    // Five Taylor terms of 1 - e^-T: the first dropped one is below 2e-18 T.
-    r.alpha = total * (1.0 - total * (0.5 - total * (kInv6 - total * (kInv24 - total / 120.0))));
+  if (total < kSeriesDepth) {
+    // Thin pieces, most of every image: polynomials only (psi_thin.h), shared with the batch.
+    const ThinTerms<double> thin = thinTerms(total, c);
+    r.alpha = thin.alpha;
     r.zeta = 1.0 - r.alpha;
-  } else if (total < kSeriesDepth) {
-    r.alpha = alphaSeries(total);
-    r.zeta = 1.0 - r.alpha;
-  } else if (total <= kPolynomialDepth) {
+    r.oneMinusPsi = thin.oneMinusPsi;
+    r.psiMinusZeta = thin.psiMinusZeta;
+    return r;
+  }
+  if (total <= kPolynomialDepth) {
     // One expm1 gives both: zeta near 1 has absolute error eps, alpha keeps relative accuracy.
     const double em1 = std::expm1(-total);
     r.alpha = -em1;
@@ -211,27 +150,6 @@ PsiTerms psiTerms(double a, double b) {
   } else {
     r.zeta = std::exp(-total);
     r.alpha = 1.0 - r.zeta;
-  }
-
-  if (total < kShortSeriesDepth) {
-    // The first four moments of the series (relative error <= T^4 / 40 < 3e-14), with products
-    // by rounded reciprocals instead of divisions (one rounding more per term).
-    const double t2 = total * total;
-    const double c2 = c * c;
-    const double p1 = 0.5 * total - kInv6 * c;
-    const double p2 = kInv3 * t2 - kInv6 * total * c + kInv30 * c2;
-    const double p3 = 0.25 * t2 * total - 0.15 * t2 * c + 0.05 * total * c2 - kInv140 * c2 * c;
-    const double p4 = 0.2 * t2 * t2 - 2.0 * kInv15 * t2 * total * c + 2.0 * kInv35 * t2 * c2 -
-                      kInv70 * total * c2 * c + kInv630 * c2 * c2;
-    r.oneMinusPsi = p1 - 0.5 * p2 + kInv6 * p3 - kInv24 * p4;
-    r.psiMinusZeta = std::max(0.0, r.alpha - r.oneMinusPsi);
-    return r;
-  }
-  if (total < kSeriesDepth) {
-    r.oneMinusPsi = oneMinusPsiSeries(total, c);
-    // Psi - zeta = (1 - zeta) - (1 - Psi): both are about T and T/2, so nothing cancels.
-    r.psiMinusZeta = std::max(0.0, r.alpha - r.oneMinusPsi);
-    return r;
   }
 
   double psi = 0.0;

@@ -1,0 +1,128 @@
+#pragma once
+// The thin-piece regime of psiTerms (optical depth T below kSeriesDepth, most pieces of every
+// image): polynomials only. Written once over the number type, so that psiTerms (double) and the
+// exact integrator's batch (vectors of doubles, lane by lane the same operations) give the same
+// bits. Every function is always inlined: the batch's AVX2 instance must not call one compiled for
+// the baseline, whose vector arguments would travel another way (GCC's -Wpsabi).
+#include <algorithm>
+#include <array>
+
+namespace vf::detail {
+
+// Below this total depth 1 - Psi is its series in T and c with kSeriesOrder moments, and alpha
+// its Taylor polynomial: no transcendental function, for the thin pieces that most segments are.
+// Since 0 <= p <= T < 1 the moments are below T^n and the series alternates with decreasing
+// terms, and 1 - Psi >= T / 4, so the relative error is below 4 T^8 / 9! < 1.2e-13.
+inline constexpr double kSeriesDepth = 0.1;
+inline constexpr int kSeriesOrder = 8;
+// Below this total depth four moments suffice (relative error <= T^4 / 40 < 3e-14).
+inline constexpr double kShortSeriesDepth = 1e-3;
+inline constexpr double kInv3 = 1.0 / 3.0;
+inline constexpr double kInv6 = 1.0 / 6.0;
+inline constexpr double kInv15 = 1.0 / 15.0;
+inline constexpr double kInv24 = 1.0 / 24.0;
+inline constexpr double kInv30 = 1.0 / 30.0;
+inline constexpr double kInv35 = 1.0 / 35.0;
+inline constexpr double kInv70 = 1.0 / 70.0;
+inline constexpr double kInv140 = 1.0 / 140.0;
+inline constexpr double kInv630 = 1.0 / 630.0;
+// Taylor terms of alpha = 1 - e^-T kept: the first dropped one, T^11 / 11!, is below 3e-18 T.
+inline constexpr int kAlphaOrder = 10;
+
+constexpr double factorialOf(int n) {
+  double f = 1.0;
+  for (int i = 2; i <= n; ++i) f *= i;
+  return f;
+}
+
+// 1 - Psi = sum_{n>=1} (-1)^(n+1) M_n / n! with the moments M_n = int_0^1 p^n of
+// p = T x - c x (1 - x), which the Beta integrals give as
+// M_n = sum_k C(n, k) (-c)^k T^(n-k) n! k! / (n + k + 1)!. s[k][j] is the coefficient of
+// c^k T^j in 1 - Psi (n = j + k).
+struct SeriesCoefficients {
+  std::array<std::array<double, kSeriesOrder + 1>, kSeriesOrder + 1> s{};
+  std::array<double, kAlphaOrder + 1> alpha{};
+};
+
+constexpr SeriesCoefficients makeSeriesCoefficients() {
+  SeriesCoefficients c;
+  for (int n = 1; n <= kSeriesOrder; ++n) {
+    for (int k = 0; k <= n; ++k) {
+      const double sign = (n + 1 + k) % 2 == 0 ? 1.0 : -1.0;
+      c.s[k][n - k] = sign * factorialOf(n) / (factorialOf(n - k) * factorialOf(n + k + 1));
+    }
+  }
+  for (int n = 1; n <= kAlphaOrder; ++n) c.alpha[n] = (n % 2 == 1 ? 1.0 : -1.0) / factorialOf(n);
+  return c;
+}
+
+inline constexpr SeriesCoefficients kSeries = makeSeriesCoefficients();
+
+template <class T>
+struct ThinTerms {
+  T alpha;
+  T oneMinusPsi;
+  T psiMinusZeta;
+};
+
+// Five Taylor terms of 1 - e^-T (T < kShortSeriesDepth): the first dropped one is below 2e-18 T.
+template <class T>
+[[gnu::always_inline]] inline T alphaShort(T total) {
+  return total * (1.0 - total * (0.5 - total * (kInv6 - total * (kInv24 - total / 120.0))));
+}
+
+template <class T>
+[[gnu::always_inline]] inline T alphaSeries(T total) {
+  T sum{};
+#pragma GCC unroll 10
+  for (int n = kAlphaOrder; n >= 1; --n) sum = sum * total + kSeries.alpha[n];
+  return sum * total;
+}
+
+// The first four moments of the series (relative error <= T^4 / 40 < 3e-14), with products
+// by rounded reciprocals instead of divisions (one rounding more per term).
+template <class T>
+[[gnu::always_inline]] inline T oneMinusPsiShort(T total, T c) {
+  const T t2 = total * total;
+  const T c2 = c * c;
+  const T p1 = 0.5 * total - kInv6 * c;
+  const T p2 = kInv3 * t2 - kInv6 * total * c + kInv30 * c2;
+  const T p3 = 0.25 * t2 * total - 0.15 * t2 * c + 0.05 * total * c2 - kInv140 * c2 * c;
+  const T p4 = 0.2 * t2 * t2 - 2.0 * kInv15 * t2 * total * c + 2.0 * kInv35 * t2 * c2 -
+               kInv70 * total * c2 * c + kInv630 * c2 * c2;
+  return p1 - 0.5 * p2 + kInv6 * p3 - kInv24 * p4;
+}
+
+template <class T>
+[[gnu::always_inline]] inline T oneMinusPsiSeries(T total, T c) {
+  // Inner Horner in T per power of c (independent chains), outer Horner in c.
+  std::array<T, kSeriesOrder + 1> q{};
+#pragma GCC unroll 9
+  for (int k = 0; k <= kSeriesOrder; ++k) {
+    T inner{};
+#pragma GCC unroll 9
+    for (int j = kSeriesOrder - k; j >= 0; --j) inner = inner * total + kSeries.s[k][j];
+    q[k] = inner;
+  }
+  T sum{};
+#pragma GCC unroll 9
+  for (int k = kSeriesOrder; k >= 0; --k) sum = sum * c + q[k];
+  return sum;
+}
+
+// alpha, 1 - Psi and Psi - zeta of a piece with 0 < total < kSeriesDepth and c = (b - a) / 2.
+inline ThinTerms<double> thinTerms(double total, double c) {
+  ThinTerms<double> r{};
+  if (total < kShortSeriesDepth) {
+    r.alpha = alphaShort(total);
+    r.oneMinusPsi = oneMinusPsiShort(total, c);
+  } else {
+    r.alpha = alphaSeries(total);
+    r.oneMinusPsi = oneMinusPsiSeries(total, c);
+  }
+  // Psi - zeta = (1 - zeta) - (1 - Psi): both are about T and T/2, so nothing cancels.
+  r.psiMinusZeta = std::max(0.0, r.alpha - r.oneMinusPsi);
+  return r;
+}
+
+}  // namespace vf::detail
