@@ -2,6 +2,7 @@
 // The transfer function as the integrators see it: color and extinction at every breakpoint,
 // linear between breakpoints, constant outside them, and the splitting of a segment at the
 // breakpoints it crosses (DESIGN.md "Optical model").
+#include <array>
 #include <span>
 #include <vector>
 
@@ -50,9 +51,17 @@ class TfPieces {
   // countBelow(s) and countAtOrBelow(s) in one pass.
   void counts(double s, int& below, int& atOrBelow) const {
     int lo = 0, hi = 0;
-    for (double b : scalars_) {
-      lo += b < s ? 1 : 0;
-      hi += b <= s ? 1 : 0;
+    if (scalars_.size() <= kPaddedCount) {
+      // A fixed trip count the compiler unrolls into vector compares; NaN padding counts nowhere.
+      for (std::size_t i = 0; i < kPaddedCount; ++i) {
+        lo += padded_[i] < s ? 1 : 0;
+        hi += padded_[i] <= s ? 1 : 0;
+      }
+    } else {
+      for (double b : scalars_) {
+        lo += b < s ? 1 : 0;
+        hi += b <= s ? 1 : 0;
+      }
     }
     below = lo;
     atOrBelow = hi;
@@ -76,7 +85,10 @@ class TfPieces {
   }
 
  private:
+  static constexpr std::size_t kPaddedCount = 8;
   std::vector<double> scalars_;
+  // The breakpoints again, NaN beyond count(), when there are at most kPaddedCount of them.
+  std::array<double, kPaddedCount> padded_{};
   std::vector<TfSample> samples_;
   // 1 / (scalars_[i] - scalars_[i - 1]) for i >= 1: a product instead of a division per sample.
   std::vector<double> inverseWidths_;
