@@ -7,6 +7,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
@@ -17,6 +18,7 @@
 #include "datasets/volume_io.h"
 #include "engine/error.h"
 #include "engine/mesh.h"
+#include "engine/mesh_quality.h"
 #include "engine/stats.h"
 #include "engine/volume.h"
 
@@ -25,10 +27,6 @@ namespace {
 
 using Json = nlohmann::ordered_json;
 
-// A tet is degenerate when |6 V| <= kDegenerateRelVolume * L^3 (L its longest edge): float
-// positions carry about 1e-7 relative error, so flatter tets have no reliable orientation.
-constexpr double kDegenerateRelVolume = 1e-7;
-
 struct InfoOptions {
   std::string file;
   bool builtin = false;
@@ -36,36 +34,6 @@ struct InfoOptions {
   std::string field;
   std::string qFile;
 };
-
-struct Orientation {
-  std::size_t positive = 0;
-  std::size_t negative = 0;
-  std::size_t degenerate = 0;
-  double sumAbsVolume = 0.0;
-};
-
-Orientation orientationOf(const TetMesh& mesh) {
-  Orientation o;
-  for (const Tet& t : mesh.tets) {
-    const double v = signedVolume(mesh, t);
-    double longest = 0.0;
-    for (int i = 0; i < 4; ++i) {
-      for (int j = i + 1; j < 4; ++j) {
-        longest = std::max(longest, glm::length(glm::dvec3(mesh.positions[t[i]]) -
-                                                glm::dvec3(mesh.positions[t[j]])));
-      }
-    }
-    o.sumAbsVolume += std::fabs(v);
-    if (std::fabs(6.0 * v) <= kDegenerateRelVolume * longest * longest * longest) {
-      ++o.degenerate;
-    } else if (v > 0.0) {
-      ++o.positive;
-    } else {
-      ++o.negative;
-    }
-  }
-  return o;
-}
 
 Json vec3(const glm::dvec3& v) {
   return Json::array({v.x, v.y, v.z});
@@ -76,6 +44,26 @@ std::string formatBytes(std::size_t bytes) {
   out << std::fixed << std::setprecision(2) << static_cast<double>(bytes) / (1024.0 * 1024.0)
       << " MiB";
   return out.str();
+}
+
+// The defects found, in the words of the text output; empty for a clean mesh.
+Json defectNames(const MeshQuality& q) {
+  Json names = Json::array();
+  const std::pair<std::size_t, const char*> counts[] = {
+      {q.zeroVolumeTets, "zero-volume tets"},
+      {q.repeatedIndexTets, "repeated vertex indices"},
+      {q.degenerateTets, "degenerate tets"},
+      {q.sliverTets, "slivers"},
+      {q.duplicatedVertices, "duplicated vertices"},
+      {q.nonManifoldFaces, "non-manifold faces"},
+      {q.nonConformingFaces, "non-conforming faces"},
+      {q.foldedFaces, "folded faces"}};
+  for (const auto& [n, name] : counts) {
+    if (n > 0) names.push_back(name);
+  }
+  if (q.overlapVolume > q.overlapTolerance) names.push_back("overlapping cells");
+  if (q.positiveTets > 0 && q.negativeTets > 0) names.push_back("mixed orientation");
+  return names;
 }
 
 Json meshInfo(const TetMesh& mesh, const std::string& name, double readSeconds) {
@@ -110,10 +98,30 @@ Json meshInfo(const TetMesh& mesh, const std::string& name, double readSeconds) 
   j["faces"] = topo.faces.size();
   j["boundary_faces"] = topo.boundaryFaceCount;
   j["non_manifold_faces"] = topo.nonManifoldFaceCount;
-  const Orientation o = orientationOf(mesh);
+  const Stopwatch analysis;
+  const MeshQualityOptions qo;
+  const MeshQuality q = analyzeMeshQuality(mesh, topo, qo);
+  const double qualitySeconds = analysis.seconds();
   j["orientation"] = {
-      {"positive", o.positive}, {"negative", o.negative}, {"degenerate", o.degenerate}};
-  j["sum_abs_volume"] = o.sumAbsVolume;
+      {"positive", q.positiveTets}, {"negative", q.negativeTets}, {"degenerate", q.degenerateTets}};
+  j["sum_abs_volume"] = q.sumAbsVolume;
+  j["quality"] = {
+      {"zero_volume_tets", q.zeroVolumeTets},
+      {"zero_volume_rel", qo.zeroVolumeRel},
+      {"repeated_index_tets", q.repeatedIndexTets},
+      {"sliver_tets", q.sliverTets},
+      {"sliver_radius_ratio", qo.sliverRadiusRatio},
+      {"min_radius_ratio", q.minRadiusRatio},
+      {"duplicated_vertices", q.duplicatedVertices},
+      {"unused_vertices", q.unusedVertices},
+      {"folded_faces", q.foldedFaces},
+      {"non_conforming_faces", q.nonConformingFaces},
+      {"non_conforming_area", q.nonConformingArea},
+      {"overlap_volume", q.overlapVolume},
+      {"overlap_tolerance", q.overlapTolerance},
+      {"overlap_lattice",
+       {{"rays", q.latticeRays}, {"spacing", q.latticeSpacing}, {"volume", q.latticeVolume}}},
+      {"defects", defectNames(q)}};
   const std::size_t total = mesh.bytes() + topo.bytes();
   j["memory_bytes"] = {
       {"mesh", mesh.bytes()},
@@ -122,6 +130,7 @@ Json meshInfo(const TetMesh& mesh, const std::string& name, double readSeconds) 
       {"per_tet", mesh.tetCount() > 0 ? static_cast<double>(total) / mesh.tetCount() : 0.0}};
   j["read_seconds"] = readSeconds;
   j["build_seconds"] = buildSeconds;
+  j["quality_seconds"] = qualitySeconds;
   return j;
 }
 
@@ -194,6 +203,27 @@ void printText(const Json& j) {
     out << "orientation: " << o["positive"] << " positive, " << o["negative"] << " negative, "
         << o["degenerate"] << " degenerate\n";
     out << "sum |volume|: " << number(j["sum_abs_volume"]) << "\n";
+    const Json& q = j["quality"];
+    out << "zero-volume tets: " << q["zero_volume_tets"]
+        << " (|V| <= " << number(q["zero_volume_rel"]) << " S^3; " << q["repeated_index_tets"]
+        << " with a repeated vertex index)\n";
+    out << "slivers: " << q["sliver_tets"] << " (radius ratio < "
+        << number(q["sliver_radius_ratio"]) << "; smallest " << number(q["min_radius_ratio"])
+        << ")\n";
+    out << "duplicated vertices: " << q["duplicated_vertices"]
+        << ", unused vertices: " << q["unused_vertices"] << "\n";
+    out << "non-conforming faces: " << q["non_conforming_faces"] << " (interface area "
+        << number(q["non_conforming_area"]) << ")\n";
+    out << "folded faces: " << q["folded_faces"] << "\n";
+    const Json& l = q["overlap_lattice"];
+    out << "overlap volume: " << number(q["overlap_volume"]) << " (" << l["rays"]
+        << " rays along z, spacing " << number(l["spacing"]) << "; lattice sum |volume| "
+        << number(l["volume"]) << ")\n";
+    out << "defects: ";
+    if (q["defects"].empty()) out << "none";
+    for (std::size_t i = 0; i < q["defects"].size(); ++i)
+      out << (i > 0 ? ", " : "") << q["defects"][i].get<std::string>();
+    out << "\n";
     const Json& m = j["memory_bytes"];
     out << "memory: mesh " << formatBytes(m["mesh"].get<std::size_t>()) << ", topology "
         << formatBytes(m["topology"].get<std::size_t>()) << ", total "
@@ -205,7 +235,9 @@ void printText(const Json& j) {
   }
   out << std::fixed << std::setprecision(3) << "read seconds: " << j["read_seconds"].get<double>();
   if (mesh) out << ", build seconds: " << j["build_seconds"].get<double>();
-  out << "\n" << std::defaultfloat;
+  out << "\n";
+  if (mesh) out << "quality seconds: " << j["quality_seconds"].get<double>() << "\n";
+  out << std::defaultfloat;
 }
 
 void runInfo(const InfoOptions& o) {
@@ -247,8 +279,9 @@ void runInfo(const InfoOptions& o) {
 }  // namespace
 
 void addInfoCommand(CLI::App& root) {
-  auto* sub = root.add_subcommand(
-      "info", "Counts, bounds, scalar ranges, faces, orientation and memory of a mesh or volume");
+  auto* sub = root.add_subcommand("info",
+                                  "Counts, bounds, scalar ranges, faces, orientation, mesh defects "
+                                  "and memory of a mesh or volume");
   auto o = std::make_shared<InfoOptions>();
   sub->add_option("file", o->file, "mesh (.off, .vtk, .vtu, PLOT3D *xyz.bin) or volume file");
   sub->add_flag("--builtin", o->builtin, "describe the built-in SPX-style mesh");
