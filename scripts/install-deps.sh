@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages volflow builds against, only those that are missing.
 set -euo pipefail
-packages=(build-essential cmake ninja-build pkg-config clang-format clang libclang-rt-14-dev
+packages=(build-essential cmake ninja-build pkg-config clang-format clang libclang-rt-14-dev lld
   libtbb-dev libembree-dev libglm-dev libopenimageio-dev
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev
   libpugixml-dev zlib1g-dev python3 python3-matplotlib)

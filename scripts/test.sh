@@ -42,11 +42,11 @@ echo "== tests (asan-ubsan: every test file, tests named *Slow* excluded)"
 ctest --preset asan-ubsan -j"$jobs"
 stage_done "asan-ubsan tests"
 
-echo "== ThreadSanitizer (the flow-graph runtime; tests/tsan.supp explains the suppressions)"
+echo "== ThreadSanitizer (the graph runtime; every render method at 1, 2 and 4 threads)"
+# tests/CMakeLists.txt sets the ITT collector (tests/tsan/itt_tsan.cpp) and tests/tsan.supp.
 cmake --preset tsan
-cmake --build --preset tsan -j"$jobs" --target flow_graph_test
-TSAN_OPTIONS="suppressions=$PWD/tests/tsan.supp halt_on_error=1 exitcode=66" \
-  ./build/tsan/tests/flow_graph_test --gtest_repeat=3
+cmake --build --preset tsan -j"$jobs" --target vf_tsan_tests
+ctest --preset tsan -j"$jobs"
 stage_done "tsan"
 
 echo "== libFuzzer (built by the asan-ubsan preset): each target briefly, on its seeds and regressions"

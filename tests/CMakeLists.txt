@@ -7,6 +7,21 @@ target_compile_definitions(vf_test_support PUBLIC VF_SOURCE_DIR="${PROJECT_SOURC
 vf_target_defaults(vf_test_support)
 
 file(GLOB_RECURSE VF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+# The ThreadSanitizer build (the tsan preset) registers only the tests that run threads: the graph
+# runtime and every render method at several thread counts. They run with the ITT collector that
+# makes oneTBB's hand-overs visible to TSan (tests/tsan/itt_tsan.cpp) and the suppressions for the
+# accesses inside oneTBB's own headers (tests/tsan.supp); `cmake --build --preset tsan --target
+# vf_tsan_tests` builds them, `ctest --preset tsan` runs them.
+set(VF_TSAN_TESTS flow_graph_test render_threads_test)
+if(VF_TSAN)
+  add_library(vf_itt_tsan SHARED tsan/itt_tsan.cpp)
+  vf_target_defaults(vf_itt_tsan)
+  add_custom_target(vf_tsan_tests)
+  add_dependencies(vf_tsan_tests vf_itt_tsan ${VF_TSAN_TESTS})
+  set(VF_TSAN_ENVIRONMENT
+      "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp halt_on_error=1 exitcode=66"
+      "INTEL_LIBITTNOTIFY64=$<TARGET_FILE:vf_itt_tsan>")
+endif()
 foreach(source ${VF_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   get_filename_component(dir ${source} DIRECTORY)
@@ -28,7 +43,18 @@ foreach(source ${VF_TEST_SOURCES})
     add_dependencies(${name} volflow)
   endif()
   vf_target_defaults(${name})
-  if(VF_TEST_PER_EXECUTABLE)
+  if(VF_TSAN)
+    if(name IN_LIST VF_TSAN_TESTS)
+      # The graph test is short: repeated, it meets more interleavings.
+      set(repeat "")
+      if(name STREQUAL flow_graph_test)
+        set(repeat --gtest_repeat=3)
+      endif()
+      add_test(NAME ${name} COMMAND ${name} ${repeat})
+      set_tests_properties(${name} PROPERTIES LABELS ${group} TIMEOUT 900
+                           ENVIRONMENT "${VF_TSAN_ENVIRONMENT}")
+    endif()
+  elseif(VF_TEST_PER_EXECUTABLE)
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES LABELS ${group} TIMEOUT 900)
   else()

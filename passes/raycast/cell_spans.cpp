@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include <glm/geometric.hpp>
@@ -57,14 +58,85 @@ void buildCellSpans(std::span<const HitPoint> hits, CellSpanIndex& index,
   }
 }
 
+namespace {
+
+// Whether the line origin + t * direction stays within tolerance of the face's plane over reach
+// around point (a point of the line).
+bool lineInFacePlane(const TetMesh& mesh, const TriFace& face, const glm::dvec3& point,
+                     const glm::dvec3& direction, double tolerance, double reach) {
+  const glm::dvec3 a(mesh.positions[face[0]]);
+  const glm::dvec3 n =
+      glm::cross(glm::dvec3(mesh.positions[face[1]]) - a, glm::dvec3(mesh.positions[face[2]]) - a);
+  const double nLength = glm::length(n);
+  if (!(nLength > 0.0)) return false;  // a degenerate face bounds no volume either way
+  return std::abs(glm::dot(n, point - a)) <= tolerance * nLength &&
+         std::abs(glm::dot(n, direction)) * reach <= tolerance * nLength * glm::length(direction);
+}
+
+}  // namespace
+
+bool joinCoplanarSpans(const glm::dvec3& origin, const glm::dvec3& direction, const TetMesh& mesh,
+                       const MeshTopology& topology, double tieTolerance, double planeTolerance,
+                       double reach, const CellSpanIndex& index, std::vector<int32_t>& cells,
+                       std::vector<CellSpan>& spans) {
+  bool changed = false;
+  for (std::size_t i = 0; i < spans.size(); ++i) {
+    if (spans[i].tBack - spans[i].tFront > tieTolerance) continue;
+    const glm::dvec3 point = origin + spans[i].tFront * direction;
+    CellSpan hull = spans[i];
+    cells.assign(1, spans[i].cell);
+    for (std::size_t k = 0; k < cells.size(); ++k) {
+      for (const int32_t face : topology.cellFaces[cells[k]]) {
+        const auto& faceCells = topology.faceCells[face];
+        const int32_t other = faceCells[0] == cells[k] ? faceCells[1] : faceCells[0];
+        if (other < 0 || std::find(cells.begin(), cells.end(), other) != cells.end()) continue;
+        if (!lineInFacePlane(mesh, topology.faces[face], point, direction, planeTolerance, reach)) {
+          continue;
+        }
+        cells.push_back(other);
+        const int32_t s = index.find(other);
+        if (s < 0) continue;
+        if (spans[s].tFront < hull.tFront) {
+          hull.tFront = spans[s].tFront;
+          hull.scalarFront = spans[s].scalarFront;
+        }
+        if (spans[s].tBack > hull.tBack) {
+          hull.tBack = spans[s].tBack;
+          hull.scalarBack = spans[s].scalarBack;
+        }
+      }
+    }
+    if (hull.tBack - hull.tFront <= spans[i].tBack - spans[i].tFront) continue;
+    for (const int32_t cell : cells) {
+      const int32_t s = index.find(cell);
+      if (s < 0) continue;
+      spans[s] = CellSpan{cell, hull.tFront, hull.tBack, hull.scalarFront, hull.scalarBack};
+    }
+    changed = true;
+  }
+  if (changed) {
+    std::stable_sort(spans.begin(), spans.end(),
+                     [](const CellSpan& a, const CellSpan& b) { return a.tFront < b.tFront; });
+  }
+  return changed;
+}
+
 bool extendStartSpan(const glm::dvec3& startPoint, double startT, const TetMesh& mesh,
                      const float* scalars, double tieTolerance, std::vector<CellSpan>& spans) {
   if (spans.empty()) return false;
-  const double firstT = spans.front().tFront;
+  // A start point on an edge or face lies in several cells. Those the ray does not enter are
+  // touched at once (hits at the start, the first depth); the one it enters has only its exit
+  // hit, at the first depth beyond those touches. So the candidates begin at the first two
+  // depths, and the entered cell is the one that contains the start point and reaches farthest.
+  std::size_t candidates = 0;
+  for (int depth = 0; depth < 2 && candidates < spans.size(); ++depth) {
+    const double t = spans[candidates].tFront;
+    while (candidates < spans.size() && spans[candidates].tFront <= t + tieTolerance) ++candidates;
+  }
   std::size_t best = spans.size();
   double bestMargin = -kInsideSlack;
   double bestScalar = 0.0;
-  for (std::size_t j = 0; j < spans.size() && spans[j].tFront <= firstT + tieTolerance; ++j) {
+  for (std::size_t j = 0; j < candidates; ++j) {
     const Tet& tet = mesh.tets[spans[j].cell];
     const glm::dvec3 a = mesh.positions[tet[0]];
     const glm::dvec3 ab = glm::dvec3(mesh.positions[tet[1]]) - a;
@@ -78,8 +150,11 @@ bool extendStartSpan(const glm::dvec3& startPoint, double startT, const TetMesh&
     const double l3 = glm::dot(ab, glm::cross(ac, ap)) / det;
     const double l0 = 1.0 - l1 - l2 - l3;
     const double margin = std::min(std::min(l0, l1), std::min(l2, l3));
-    // On a face shared by two cells both qualify; the field is continuous, so either is right.
-    if (margin > bestMargin) {
+    if (margin < -kInsideSlack) continue;
+    // Cells sharing the ray's stretch (it runs along their common face) reach equally far; the
+    // field is continuous there, so either is right.
+    if (best == spans.size() || spans[j].tBack > spans[best].tBack ||
+        (spans[j].tBack == spans[best].tBack && margin > bestMargin)) {
       bestMargin = margin;
       best = j;
       bestScalar =
@@ -96,10 +171,14 @@ bool extendStartSpan(const glm::dvec3& startPoint, double startT, const TetMesh&
 }
 
 int integrateSpans(std::span<const CellSpan> spans, double startT, double lengthPerDepth,
-                   const Integrator& integrator, double stopAlpha, glm::dvec4& rgba) {
+                   const Integrator& integrator, double stopAlpha, glm::dvec4& rgba,
+                   double tieLength, bool* irregular) {
   int segments = 0;
+  bool sawIrregular = false;
   double covered = startT;  // the ray before this depth is accounted for
   for (const CellSpan& span : spans) {
+    // Bitwise, not logical: no branch in the loop of every ray.
+    sawIrregular |= (span.tBack - span.tFront <= tieLength) | (span.tFront < covered - tieLength);
     const double front = std::max(span.tFront, covered);
     if (!(span.tBack > front)) continue;
     double scalarFront = span.scalarFront;
@@ -115,6 +194,7 @@ int integrateSpans(std::span<const CellSpan> spans, double startT, double length
     ++segments;
     if (rgba.a >= stopAlpha) break;
   }
+  if (irregular != nullptr) *irregular = sawIrregular;
   return segments;
 }
 

@@ -24,6 +24,14 @@ struct FaceRecord {
   std::array<float, 3> scalars;
 };
 
+// A face whose plane is this close to parallel to the ray (the sine of the angle) holds the ray
+// as far as float can tell: the float ray is within ~1e-7 of the double one, and a face in the
+// double ray's plane (a ray along a face or an edge) is off by that much. Embree's depth for
+// such a face is noise over noise, anywhere along the face, so castTile drops such hits when a
+// ray's spans look irregular (see integrateSpans); the cells on both sides are then joined by
+// joinCoplanarSpans, whose tolerance (this, over the mesh extent) takes in every face dropped.
+inline constexpr double kCoplanarSine = 1e-5;
+
 // View-independent state of the ray caster: the Embree face scene and what the per-pixel work
 // reads. Immutable after setup; shared by every frame and thread.
 struct RaycastScene {
@@ -67,6 +75,16 @@ class CellSpanIndex {
   // Starts a new ray that will touch at most maxCells cells.
   void reset(std::size_t maxCells);
   // The span index stored for cell; a new entry holds -1.
+  // The span index stored for cell in the current ray, or -1; unlike slot() it adds no entry.
+  int32_t find(int32_t cell) const {
+    const std::size_t mask = entries_.size() - 1;
+    std::size_t i = (static_cast<uint32_t>(cell) * 2654435769u) >> shift_;
+    for (;; i = (i + 1) & mask) {
+      const Entry& e = entries_[i];
+      if (e.stamp != stamp_) return -1;
+      if (e.cell == cell) return e.span;
+    }
+  }
   int32_t& slot(int32_t cell) {
     // Fibonacci hashing: the top bits of the product spread consecutive ids.
     const std::size_t mask = entries_.size() - 1;
@@ -101,25 +119,48 @@ class CellSpanIndex {
 void buildCellSpans(std::span<const HitPoint> hits, CellSpanIndex& index,
                     std::vector<CellSpan>& spans);
 
+// Pass 2a' (cell_spans.cpp): a ray lying in the plane of a face F (along a face, or along an
+// edge) meets both cells of F in the same segment of F. The float ray is then exactly or nearly
+// in that plane, so Embree reports F itself for neither side (it is edge-on) and each end of the
+// segment, an edge crossing, on the faces of either side, or both: one cell may get only the
+// entry and the other only the exit, and the segment between is lost. Every span of at most
+// tieTolerance length therefore joins the cells connected to its cell through faces whose plane
+// holds the ray (within planeTolerance over reach, both in world units; the ray is origin + t *
+// direction), and all of them get the hull of their hits. Exact for a ray in the plane: a tet
+// meets the plane of one of its faces in that face, so each of these cells meets the ray in the
+// same segment. Spans of other rays never change. Returns whether any span changed; the spans
+// are then re-sorted by their fronts and index no longer matches them.
+bool joinCoplanarSpans(const glm::dvec3& origin, const glm::dvec3& direction, const TetMesh& mesh,
+                       const MeshTopology& topology, double tieTolerance, double planeTolerance,
+                       double reach, const CellSpanIndex& index, std::vector<int32_t>& cells,
+                       std::vector<CellSpan>& spans);
+
 // Pass 2b (cell_spans.cpp): when the ray starts inside a cell (camera inside the mesh, or the
 // near plane cutting a cell), extends that cell's span to start at the ray's first point. The
-// start cell is the one among the spans beginning at the first hit that contains the start
-// point; it is moved to the front. Returns whether one was found.
+// start cell is the one, among the spans beginning at the first two distinct depths, that
+// contains the start point and reaches farthest; it is moved to the front. Returns whether one
+// was found.
 bool extendStartSpan(const glm::dvec3& startPoint, double startT, const TetMesh& mesh,
                      const float* scalars, double tieTolerance, std::vector<CellSpan>& spans);
 
 // Pass 2c (cell_spans.cpp): integrates the spans front to back into premultiplied RGBA, never
 // counting a stretch of the ray twice (a ray lying in a face shared by two cells would otherwise
 // pass through both). Stops once alpha reaches stopAlpha. lengthPerDepth converts depth to world
-// length. Returns the number of segments integrated.
+// length. Returns the number of segments integrated. When irregular is given it tells whether,
+// before the stop, a span was at most tieLength long or began more than tieLength before the
+// depth already covered: on a generic ray, spans follow each other end to start, so either is
+// the sign of ties (a touched edge) or of a ray in a face's plane (castTile then redoes the ray
+// with edge-on faces dropped and coplanar spans joined).
 int integrateSpans(std::span<const CellSpan> spans, double startT, double lengthPerDepth,
-                   const Integrator& integrator, double stopAlpha, glm::dvec4& rgba);
+                   const Integrator& integrator, double stopAlpha, glm::dvec4& rgba,
+                   double tieLength = -1.0, bool* irregular = nullptr);
 
 // Per-thread scratch of the tile pass, reused across tiles and frames.
 struct RaycastScratch {
   std::vector<std::vector<FaceHit>> faceHits;
   std::vector<HitPoint> hits;
   std::vector<CellSpan> spans;
+  std::vector<int32_t> coplanarCells;
   CellSpanIndex spanIndex;
 };
 

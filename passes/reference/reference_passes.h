@@ -54,6 +54,7 @@ struct TraceScratch {
     int32_t face;
   };
   std::vector<Hit> hits;
+  std::vector<int32_t> cells;  // cells reached along faces that hold the ray
   int64_t intersections = 0;
   int64_t segments = 0;
   double busySeconds = 0.0;

@@ -3,6 +3,7 @@
 // (DESIGN.md "Accuracy"; passes/reference/README.md explains why this loses and doubles nothing).
 #include <algorithm>
 #include <limits>
+#include <vector>
 
 #include <glm/geometric.hpp>
 
@@ -34,6 +35,38 @@ bool sharedCell(const MeshTopology& topology, const Hit* p, int pCount, const Hi
           return true;
         }
       }
+    }
+  }
+  return false;
+}
+
+// Whether a cell reachable from seed through faces whose plane holds the ray (faceHoldsRay) is
+// bounded by a face of group Q; qIndex is then that hit. A tet meets the plane of one of its
+// faces in that face, so when the ray lies in a face both of its cells meet the ray in the same
+// segment, and so does every cell reached: the interval between two groups on that segment lies
+// in the seed and in the cell found. This bridges a ray running along faces or edges whose
+// rounded edge functions put it on one side of the face at one end and on the other at the
+// other end. The cells reached stay around the segment (each meets the ray in it).
+bool reachesThroughRayPlane(const ReferenceMesh& mesh, const RayShear& shear, int32_t seed,
+                            const Hit* q, int qCount, int& qIndex, std::vector<int32_t>& cells) {
+  const MeshTopology& topology = *mesh.topology;
+  cells.assign(1, seed);
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    for (const int32_t face : topology.cellFaces[cells[k]]) {
+      const auto& faceCells = topology.faceCells[face];
+      const int32_t other = faceCells[0] == cells[k] ? faceCells[1] : faceCells[0];
+      if (other < 0 || std::find(cells.begin(), cells.end(), other) != cells.end()) continue;
+      const TriFace& f = topology.faces[face];
+      if (!faceHoldsRay(shear, mesh.positions[f[0]], mesh.positions[f[1]], mesh.positions[f[2]])) {
+        continue;
+      }
+      for (int j = 0; j < qCount; ++j) {
+        if (bounds(topology, q[j].face, other)) {
+          qIndex = j;
+          return true;
+        }
+      }
+      cells.push_back(other);
     }
   }
   return false;
@@ -132,20 +165,73 @@ void traceBin(const TraceContext& context, int binX, int binY, TraceScratch& scr
         return end;
       };
       int start = 0;
-      int end = groupEnd(0);
       if (!eye.cells.empty()) {
-        // The interval from the eye to the first group lies in an eye cell that a face of the
-        // first group bounds.
-        bool done = false;
-        for (int j = start; j < end && !done; ++j) {
+        // Faces through the eye (an eye on a face, edge or vertex) are hit at depth 0 up to
+        // rounding, with either sign, so those left (t > 0) are no group of their own: they
+        // join the eye's, whose cells are the eye cells and the cells of those faces. The
+        // interval from the eye to the first group beyond lies in one of those cells that a
+        // face of that group bounds; any such cell holds the whole interval (it is convex and
+        // holds both ends), so the first found is right.
+        int first = 0;
+        while (first < count && hits[first].t <= context.tieTolerance) ++first;
+        if (first < count) {
+          const int firstEnd = groupEnd(first);
+          bool done = false;
+          for (int j = first; j < firstEnd && !done; ++j) {
+            for (std::size_t k = 0; k < eye.cells.size() && !done; ++k) {
+              if (bounds(topology, hits[j].face, eye.cells[k])) {
+                pixel.add(0.0, eye.scalars[k], hits[j].t, hits[j].scalar);
+                done = true;
+              }
+            }
+            for (int i = 0; i < first && !done; ++i) {
+              for (int32_t cell : topology.faceCells[hits[i].face]) {
+                if (!done && cell >= 0 && bounds(topology, hits[j].face, cell)) {
+                  pixel.add(hits[i].t, hits[i].scalar, hits[j].t, hits[j].scalar);
+                  done = true;
+                }
+              }
+            }
+          }
+          // The ray leaves the eye along a face or an edge: the cell that a face of the first
+          // group bounds lies across faces that hold the ray.
+          int q = 0;
           for (std::size_t k = 0; k < eye.cells.size() && !done; ++k) {
-            if (bounds(topology, hits[j].face, eye.cells[k])) {
-              pixel.add(0.0, eye.scalars[k], hits[j].t, hits[j].scalar);
+            if (reachesThroughRayPlane(mesh, shear, eye.cells[k], &hits[first], firstEnd - first, q,
+                                       scratch.cells)) {
+              pixel.add(0.0, eye.scalars[k], hits[first + q].t, hits[first + q].scalar);
               done = true;
             }
           }
+          for (int i = 0; i < first && !done; ++i) {
+            for (int32_t cell : topology.faceCells[hits[i].face]) {
+              if (!done && cell >= 0 &&
+                  reachesThroughRayPlane(mesh, shear, cell, &hits[first], firstEnd - first, q,
+                                         scratch.cells)) {
+                pixel.add(hits[i].t, hits[i].scalar, hits[first + q].t, hits[first + q].scalar);
+                done = true;
+              }
+            }
+          }
         }
+        start = first;
       }
+      int end = start < count ? groupEnd(start) : count;
+      // The interval from group [start, end) to group [end, nextEnd) along faces holding the ray.
+      auto bridgeThroughRayPlane = [&](int groupStart, int nextEnd) {
+        for (int i = start; i < groupStart; ++i) {
+          for (int32_t cell : topology.faceCells[hits[i].face]) {
+            int q = 0;
+            if (cell >= 0 && reachesThroughRayPlane(mesh, shear, cell, &hits[groupStart],
+                                                    nextEnd - groupStart, q, scratch.cells)) {
+              pixel.add(hits[i].t, hits[i].scalar, hits[groupStart + q].t,
+                        hits[groupStart + q].scalar);
+              return true;
+            }
+          }
+        }
+        return false;
+      };
       while (end < count && pixel.color.a < 1.0) {
         const int nextEnd = groupEnd(end);
         int p = 0;
@@ -154,6 +240,11 @@ void traceBin(const TraceContext& context, int binX, int binY, TraceScratch& scr
           const Hit& a = hits[start + p];
           const Hit& b = hits[end + q];
           pixel.add(a.t, a.scalar, b.t, b.scalar);
+          start = end;
+          end = nextEnd;
+          continue;
+        }
+        if (bridgeThroughRayPlane(end, nextEnd)) {
           start = end;
           end = nextEnd;
           continue;

@@ -69,15 +69,7 @@ TEST_P(EyeInFacePlane, EveryPixelIsTheChordThroughTheBox) {
   EXPECT_EQ(failures, 0);
 }
 
-std::vector<MeshMethod> zsweepMethods() {
-  std::vector<MeshMethod> out;
-  for (const MeshMethod& m : meshMethods()) {
-    if (m.options.method == MethodKind::ZSweep) out.push_back(m);
-  }
-  return out;
-}
-
-INSTANTIATE_TEST_SUITE_P(Methods, EyeInFacePlane, ::testing::ValuesIn(zsweepMethods()), methodName);
+INSTANTIATE_TEST_SUITE_P(Methods, EyeInFacePlane, ::testing::ValuesIn(meshMethods()), methodName);
 
 }  // namespace
 }  // namespace vf::stability

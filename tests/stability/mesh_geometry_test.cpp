@@ -108,16 +108,31 @@ TEST_P(MeshGeometry, TiesParallelAlongDiagonal) {
   EXPECT_GT(checked, 30);
 }
 
-// Raycast loses segments (alpha up to 0.04 low) when parallel rays lie exactly in the planes of
-// the cubes' face diagonals, i.e. run along interior faces and through edges; the other methods
-// are exact here.
-TEST_P(MeshGeometry, TiesParallelAlongFaceDiagonal_KnownLimitationRaycast) {
+// Parallel rays in the planes of the cubes' face diagonals run along interior faces and through
+// edges, and enter and leave the box through its edges. Raycast used to lose segments here
+// (alpha up to 0.042 low): the float ray lies exactly in those planes, Embree reports the faces
+// in them for neither side (or at a depth that is rounding noise) and puts the ends of the
+// stretch along such a face on different sides (passes/raycast: kCoplanarSine,
+// joinCoplanarSpans).
+TEST_P(MeshGeometry, TiesParallelAlongFaceDiagonal) {
   const Box box{{-1, -1, -1}, {1, 1, 1}};
-  const TetMesh mesh = boxMesh(box, {4, 4, 4}, 6);
   const double s = 1.0 / std::sqrt(3.0);
-  const Camera face = parallelAt({0, 3 * s, 3 * s}, {0, 0, 0}, 1.5, {1, 0, 0});
-  expectChords(mesh, {box}, 0.7, face, 13, 13, kPixelTolerance, "face diagonal",
-               GetParam().options.method == MethodKind::Raycast);
+  const TetMesh six = boxMesh(box, {4, 4, 4}, 6);
+  expectChords(six, {box}, 0.7, parallelAt({0, 3 * s, 3 * s}, {0, 0, 0}, 1.5, {1, 0, 0}), 13, 13,
+               kPixelTolerance, "face diagonal");
+  // Pixel centres every h / sqrt(2) across the view (h = 0.5, the cell size), each on a
+  // face-diagonal plane; the centre ray enters and leaves the box through its edges.
+  const double h = 0.5;
+  for (int tetsPerCube : {5, 6}) {
+    const TetMesh mesh = boxMesh(box, {4, 4, 4}, tetsPerCube);
+    for (const glm::dvec3& direction : {glm::dvec3(0, -1, 1), glm::dvec3(-1, 0, -1)}) {
+      const glm::dvec3 up = direction.x == 0 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+      const double scale = 7 * h / (2 * std::sqrt(2.0));
+      expectChords(mesh, {box}, 0.7,
+                   parallelAt(3.0 * glm::normalize(direction), {0, 0, 0}, scale, up), 7, 7,
+                   kPixelTolerance, std::to_string(tetsPerCube) + " tets, box-edge diagonal");
+    }
+  }
   skipIfNotBuilt();
 }
 
@@ -171,30 +186,71 @@ TEST_P(MeshGeometry, CameraOnABoundaryFaceAndOnAnInnerFace) {
 // rays run inside the faces and through edges on both sides, whether the eye is outside the
 // mesh, on its boundary face, on an inner edge or on an inner vertex. Rounded screen positions
 // make those faces slivers covering the pixels, with no plane to interpolate depth from (see
-// FaceRaster::edgeOn in passes/zsweep). The reference is exact except with the eye exactly on
-// the inner edge, where it loses up to 0.096 of alpha (a separate limitation of its eye-cell
-// start, the same before and after the fix for zero-volume cells).
-TEST_P(MeshGeometry, PerspectiveRaysInDiagonalFacePlanes_KnownLimitationReference) {
+// FaceRaster::edgeOn in passes/zsweep). The reference used to lose up to 0.096 of alpha with the
+// eye exactly on the inner edge: faces through the eye were hit at depth +-rounding and formed a
+// first group of their own, not bounding the cell the ray enters (passes/reference/trace_rays.cpp
+// now counts them into the eye's group).
+TEST_P(MeshGeometry, PerspectiveRaysInDiagonalFacePlanes) {
   const Box box{{-1, -1, -1}, {1, 1, 1}};
   const TetMesh mesh = boxMesh(box, {2, 2, 2}, 6);
-  const bool reference = GetParam().options.method == MethodKind::Reference;
   struct Eye {
     const char* what;
     glm::dvec3 position;
-    bool referenceWrong;
   };
-  for (const Eye& eye : {Eye{"outside, 2 units in front", {0.25, 0.25, 3.0}, false},
-                         Eye{"on the front face", {0.25, 0.25, 1.0}, false},
-                         Eye{"on the inner vertex", {0.0, 0.0, 0.0}, false},
-                         Eye{"on an inner edge", {0.0, 0.0, 0.3}, true}}) {
+  for (const Eye& eye :
+       {Eye{"outside, 2 units in front", {0.25, 0.25, 3.0}},
+        Eye{"on the front face", {0.25, 0.25, 1.0}}, Eye{"on the inner vertex", {0.0, 0.0, 0.0}},
+        Eye{"on an inner edge", {0.0, 0.0, 0.3}}}) {
     Camera camera = lookAt(eye.position, eye.position - glm::dvec3(0, 0, 1));
     camera.viewAngleDeg = 60;
     // Even and odd sizes: the principal point between pixel centres or on one; either way the
     // anti-diagonal pixel centres lie on the projected plane.
     for (int sizePx : {9, 10, 11}) {
       expectChords(mesh, {box}, 0.8, camera, sizePx, sizePx, kPixelTolerance,
-                   std::string(eye.what) + ", " + std::to_string(sizePx) + " px",
-                   reference && eye.referenceWrong);
+                   std::string(eye.what) + ", " + std::to_string(sizePx) + " px");
+    }
+  }
+  skipIfNotBuilt();
+}
+
+// The eye inside the mesh in the diagonal face planes of the 6-tet split (cube [-1, 0]^2 x [0, 1]
+// at local (0.4, 0.4, 0.2) lies inside its face x = y; at (0.4, 0.4, 0.4) on its main diagonal,
+// an edge of all six tets; with 3^3 cubes (0.5, 0.5, 0.5) is such a point too) and on the box's
+// top face on the diagonal edge of its split, looking along -z and along face diagonals, so that
+// rays leave the eye along faces and edges. The
+// reference used to be up to 0.23 low on the pixels along the projected plane (a face holding
+// the ray, hit at a depth of rounding noise, broke the cell pairing; passes/reference/ray_face.h
+// now treats it as edge-on and trace_rays.cpp pairs across it); raycast lost the stretch from an
+// eye on an edge to the exit of the cell it enters (passes/raycast extendStartSpan); ZSWEEP's walk
+// stayed stuck in a start cell whose exit the rounded faces never gave (sweep_tile.cpp
+// nearSideCell; more such eyes in eye_in_face_plane_test.cpp).
+TEST_P(MeshGeometry, EyeInsideTheMeshInDiagonalFacePlanes) {
+  const Box box{{-1, -1, -1}, {1, 1, 1}};
+  const TetMesh cubes2 = boxMesh(box, {2, 2, 2}, 6);
+  const TetMesh cubes3 = boxMesh(box, {3, 3, 3}, 6);
+  struct Eye {
+    const char* what;
+    glm::dvec3 position;
+    const TetMesh& mesh;
+  };
+  for (const Eye& eye : {Eye{"inside an inner face", {-0.6, -0.6, 0.2}, cubes2},
+                         Eye{"on a cube diagonal", {-0.6, -0.6, 0.4}, cubes2},
+                         Eye{"on a boundary edge", {0.3, 0.3, 1.0}, cubes2},
+                         Eye{"on a cube diagonal, 3^3 cubes", {0.5, 0.5, 0.5}, cubes3}}) {
+    const TetMesh& mesh = eye.mesh;
+    for (const glm::dvec3& look : {glm::dvec3(0, 0, -1), glm::dvec3(0, -1, -1),
+                                   glm::dvec3(-1, -1, 0), glm::dvec3(-1, -1, -1)}) {
+      Camera camera = lookAt(eye.position, eye.position + look, {1, 0, 0});
+      if (look == glm::dvec3(0, 0, -1)) camera.viewUp = {0, 1, 0};
+      for (double angleDeg : {60.0, 90.0}) {
+        camera.viewAngleDeg = angleDeg;
+        for (int sizePx : {10, 11}) {
+          expectChords(mesh, {box}, 0.8, camera, sizePx, sizePx, kPixelTolerance,
+                       std::string(eye.what) + ", look (" + std::to_string(look.x) + ", " +
+                           std::to_string(look.y) + ", " + std::to_string(look.z) + "), " +
+                           std::to_string(angleDeg) + " deg, " + std::to_string(sizePx) + " px");
+        }
+      }
     }
   }
   skipIfNotBuilt();

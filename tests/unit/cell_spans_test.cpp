@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -91,6 +92,76 @@ TEST(CellSpans, RayStartingInsideACellGetsThatCellFromItsStart) {
   std::vector<CellSpan> outside = {{0, 0.7, 0.7, 0.8, 0.8}};
   EXPECT_FALSE(extendStartSpan({-0.1, 0.1, 0.1}, 0.0, mesh, scalars.data(), 1e-6, outside));
   EXPECT_NEAR(outside[0].tFront, 0.7, kExact);
+}
+
+TEST(CellSpans, RayStartingOnAnEdgeGetsTheCellItEnters) {
+  // Tets A (x >= 0) and B (x <= 0) share the face x = 0. From (0, 0.1, 0.1) on that face the ray
+  // along +x enters A and leaves it through x + y + z = 1 at depth 0.8; B is only touched at the
+  // start (a hit at depth 1e-9 after rounding). A is found though its only hit is at the second
+  // depth, and gets [0, 0.8]; B's touch is left empty.
+  TetMesh mesh;
+  mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {-1, 0, 0}};
+  mesh.tets = {{0, 1, 2, 3}, {0, 4, 2, 3}};
+  const std::vector<float> scalars = {0.0f, 1.0f, 0.0f, 0.0f, 0.0f};
+  std::vector<CellSpan> spans = {{1, 1e-9, 1e-9, 0.0, 0.0}, {0, 0.8, 0.8, 0.8, 0.8}};
+  ASSERT_TRUE(extendStartSpan({0.0, 0.1, 0.1}, 0.0, mesh, scalars.data(), 1e-6, spans));
+  EXPECT_EQ(spans[0].cell, 0);
+  EXPECT_NEAR(spans[0].tFront, 0.0, kExact);
+  EXPECT_NEAR(spans[0].tBack, 0.8, kExact);
+  EXPECT_NEAR(spans[0].scalarFront, 0.0, 1e-12);
+}
+
+// Tets A (apex y = 1) and B (apex y = -1) sharing the face F = (0,0,0), (2,0,0), (0,0,2) in the
+// plane y = 0, and a ray along +x at y = 0, z = 0.5 from x = -1: it runs inside F from x = 0
+// (depth 1, on F's edge on the x = 0 axis) to x = 1.5 (depth 2.5, on F's edge x + z = 2), so both
+// cells span [1, 2.5]. Hits put the entry on A's face only and the exit on B's only.
+struct TwoTetsOnAPlane {
+  TwoTetsOnAPlane() {
+    mesh.positions = {{0, 0, 0}, {2, 0, 0}, {0, 0, 2}, {0.5, 1, 0.5}, {0.5, -1, 0.5}};
+    mesh.tets = {{0, 1, 2, 3}, {0, 1, 2, 4}};
+    topology = buildTopology(mesh);
+  }
+  TetMesh mesh;
+  MeshTopology topology;
+};
+
+// Spans are joined only by copying hits, so they compare exactly; the plane tolerance is tiny.
+constexpr double kPlaneTolerance = 1e-9;
+constexpr double kReach = 4.0;
+
+TEST(CellSpans, CellsAcrossAFaceHoldingTheRayGetTheHullOfTheirHits) {
+  const TwoTetsOnAPlane scene;
+  std::vector<CellSpan> spans;
+  CellSpanIndex index;
+  buildCellSpans(std::vector<HitPoint>{hit(1.0, 0, -1, 0.25), hit(2.5, 1, -1, 0.75)}, index, spans);
+  std::vector<int32_t> cells;
+  ASSERT_TRUE(joinCoplanarSpans({-1.0, 0.0, 0.5}, {1.0, 0.0, 0.0}, scene.mesh, scene.topology,
+                                kPlaneTolerance, kPlaneTolerance, kReach, index, cells, spans));
+  ASSERT_EQ(spans.size(), 2u);
+  for (const CellSpan& span : spans) {
+    EXPECT_NEAR(span.tFront, 1.0, kExact);
+    EXPECT_NEAR(span.tBack, 2.5, kExact);
+    EXPECT_NEAR(span.scalarFront, 0.25, kExact);
+    EXPECT_NEAR(span.scalarBack, 0.75, kExact);
+  }
+}
+
+TEST(CellSpans, CellsAcrossAFaceNotHoldingTheRayStayApart) {
+  // The same hits for a ray 0.01 off the plane, or tilted by 0.01 within it: nothing joins.
+  const TwoTetsOnAPlane scene;
+  for (const auto& [origin, direction] :
+       {std::pair{glm::dvec3(-1.0, 0.01, 0.5), glm::dvec3(1.0, 0.0, 0.0)},
+        std::pair{glm::dvec3(-1.0, 0.0, 0.5), glm::dvec3(1.0, 0.01, 0.0)}}) {
+    std::vector<CellSpan> spans;
+    CellSpanIndex index;
+    buildCellSpans(std::vector<HitPoint>{hit(1.0, 0, -1), hit(2.5, 1, -1)}, index, spans);
+    std::vector<int32_t> cells;
+    EXPECT_FALSE(joinCoplanarSpans(origin, direction, scene.mesh, scene.topology, kPlaneTolerance,
+                                   kPlaneTolerance, kReach, index, cells, spans));
+    ASSERT_EQ(spans.size(), 2u);
+    EXPECT_NEAR(spans[0].tBack - spans[0].tFront, 0.0, kExact);
+    EXPECT_NEAR(spans[1].tBack - spans[1].tFront, 0.0, kExact);
+  }
 }
 
 class ConstantIntegrator : public ::testing::Test {
