@@ -9,6 +9,7 @@
 
 #include "datasets/scene_loader.h"
 #include "engine/error.h"
+#include "engine/json_text.h"
 #include "engine/render_options.h"
 #include "engine/scene.h"
 
@@ -444,12 +445,7 @@ BenchConfig loadBenchConfig(const std::filesystem::path& file, int hardwareThrea
   if (!in) throw DataError(ctx.file + ": cannot open the bench config");
   std::stringstream text;
   text << in.rdbuf();
-  Json root;
-  try {
-    root = Json::parse(text.str(), nullptr, true, true);
-  } catch (const nlohmann::json::parse_error& e) {
-    throwAtOffset(ctx.file, static_cast<long long>(e.byte), e.what());
-  }
+  const Json root = parseJsonText<Json>(text.str(), ctx.file, /*allowComments=*/true);
   if (!root.is_object()) bad(ctx, "", "the config must be a JSON object");
   checkKeys(
       ctx, root, "",

@@ -8,11 +8,10 @@
 #include <cmath>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
 #include "datasets/volume_decode.h"
 #include "datasets/volume_io.h"
 #include "engine/error.h"
+#include "engine/json_text.h"
 
 namespace vf {
 namespace {
@@ -49,13 +48,7 @@ Volume readRawVolume(const std::filesystem::path& jsonSidecar) {
   const std::string file = jsonSidecar.string();
   const std::vector<unsigned char> bytes = detail::readWholeFile(jsonSidecar);
   const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-  json root;
-  try {
-    root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    const std::size_t at = e.byte == 0 ? 0 : e.byte - 1;
-    throwAtLine(file, detail::lineOfOffset(text, at), std::string("invalid JSON: ") + e.what());
-  }
+  const json root = parseJsonText(text, file);
   if (!root.is_object()) throwAtLine(file, 1, "expected a JSON object");
   static constexpr const char* kKeys[] = {"file",   "dims",   "type", "spacing",
                                           "origin", "endian", "field"};

@@ -10,9 +10,8 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "engine/error.h"
+#include "engine/json_text.h"
 
 namespace vf {
 namespace {
@@ -228,20 +227,6 @@ class SceneParser {
   std::filesystem::path baseDir_;
 };
 
-// Line and column (1-based) of the byte at 0-based `offset`.
-std::pair<long long, long long> lineAndColumn(std::string_view text, std::size_t offset) {
-  offset = std::min(offset, text.size());
-  long long line = 1;
-  std::size_t lineStart = 0;
-  for (std::size_t i = 0; i < offset; ++i) {
-    if (text[i] == '\n') {
-      ++line;
-      lineStart = i + 1;
-    }
-  }
-  return {line, static_cast<long long>(offset - lineStart) + 1};
-}
-
 }  // namespace
 
 void validateImageSize(int widthPx, int heightPx, const std::string& sourceName) {
@@ -258,19 +243,7 @@ void validateImageSize(int widthPx, int heightPx, const std::string& sourceName)
 
 Scene parseSceneText(std::string_view json, const std::string& sourceName,
                      const std::filesystem::path& baseDir) {
-  Json root;
-  try {
-    root = Json::parse(json.begin(), json.end(), nullptr, /*allow_exceptions=*/true,
-                       /*ignore_comments=*/true);
-  } catch (const Json::parse_error& e) {
-    // nlohmann reports the 1-based byte position of the last character read.
-    const std::size_t offset = e.byte > 0 ? e.byte - 1 : 0;
-    const auto [line, column] = lineAndColumn(json, offset);
-    std::string what = e.what();
-    const std::size_t detail = what.find(": ", what.find("parse error"));
-    if (detail != std::string::npos) what = what.substr(detail + 2);
-    throwAtLine(sourceName, line, "column " + std::to_string(column) + ": invalid JSON: " + what);
-  }
+  const Json root = parseJsonText(json, sourceName, /*allowComments=*/true);
   return SceneParser(sourceName, baseDir).parse(root);
 }
 

@@ -179,6 +179,16 @@ TEST(Scene, SyntaxErrorsNameLineAndColumn) {
   EXPECT_NE(errorOf("{\"mesh\": \"a.off\"").find("scene.json:1:"), std::string::npos);
 }
 
+TEST(Scene, NumbersBeyondDoubleRangeAreAnErrorAtTheirPosition) {
+  // nlohmann throws out_of_range (not parse_error) for 1e999; it once escaped the parser
+  // (tests/fuzz/regressions/scene/number_overflow.json). The number starts at column 27 of line 2.
+  const std::string message =
+      errorOf("{\"mesh\": \"a.off\",\n \"camera\": {\"view_angle\": 1e999}}");
+  EXPECT_NE(message.find("scene.json:2: column 27: invalid JSON: number overflow"),
+            std::string::npos)
+      << message;
+}
+
 TEST(Scene, FileIsReadRelativeToItsFolder) {
   const auto dir = test::scratchDir("scene");
   const auto path = dir / "s.json";

@@ -439,8 +439,11 @@ TEST(RawVolumeReader, BadSidecarsNameFileAndKey) {
       {R"({"file": "d.raw", "dims": [2,2,2], "type": "u8", "spacing": [1, -1, 1]})",
        ": key 'spacing': values must be positive"},
       {R"({"file": "nope.raw", "dims": [2,2,2], "type": "u8"})", ": key 'file': data file '"},
-      {"{\"file\": \"d.raw\",\n \"dims\": [2,2,2],\n \"type\": }", ":3: invalid JSON"},
+      {"{\"file\": \"d.raw\",\n \"dims\": [2,2,2],\n \"type\": }", ":3: column 10: invalid JSON"},
       {"[1, 2]", ":1: expected a JSON object"},
+      // Beyond double's range: nlohmann's out_of_range, reported like a syntax error.
+      {"{\"file\": \"d.raw\",\n \"dims\": [2,2,1e400], \"type\": \"u8\"}",
+       ":2: column 15: invalid JSON: number overflow"},
   };
   for (const auto& c : cases) {
     writeFile(path, c.json);
