@@ -26,37 +26,107 @@ inline __attribute__((always_inline)) Lanes splat(double v) {
   return Lanes{v, v, v, v};
 }
 
-// thinTerms lane by lane over n pieces (n a multiple of kLanes): both series are evaluated and
-// the one psiTerms would take is kept, so every lane has psiTerms' bits.
-inline __attribute__((always_inline)) void thinTermsLanes(const double* total, const double* c,
-                                                          double* alpha, double* oneMinusPsi,
-                                                          double* psiMinusZeta, std::size_t n) {
-  for (std::size_t i = 0; i < n; i += kLanes) {
-    Lanes t, cc;
-    std::memcpy(&t, total + i, sizeof t);
-    std::memcpy(&cc, c + i, sizeof cc);
-    const LaneMask isShort = t < splat(kShortSeriesDepth);
-    const Lanes a = selectLanes(isShort, alphaShort(t), alphaSeries(t));
-    const Lanes w = selectLanes(isShort, oneMinusPsiShort(t, cc), oneMinusPsiSeries(t, cc));
-    const Lanes d = a - w;
-    const Lanes clamped = selectLanes(splat(0.0) < d, d, splat(0.0));  // std::max(0.0, d)
-    std::memcpy(alpha + i, &a, sizeof a);
-    std::memcpy(oneMinusPsi + i, &w, sizeof w);
-    std::memcpy(psiMinusZeta + i, &clamped, sizeof clamped);
+// Whether a lane's value is finite (x - x is 0 only then), as a lane mask.
+inline __attribute__((always_inline)) LaneMask finiteLanes(Lanes x) {
+  return (x - x) == splat(0.0);
+}
+
+inline __attribute__((always_inline)) Lanes gatherLanes(const std::vector<double>& v,
+                                                        LaneMask index) {
+  return Lanes{v[index[0]], v[index[1]], v[index[2]], v[index[3]]};
+}
+
+// TfPieces::sample of channel (0-2 color, 3 extinction) at four finite scalars, given each one's
+// count of breakpoints at or below it.
+inline __attribute__((always_inline)) Lanes sampleLanes(const TfPieces::SampleTable& table, Lanes s,
+                                                        LaneMask upper, int channel) {
+  const Lanes t = (s - gatherLanes(table.base, upper)) * gatherLanes(table.inverseWidth, upper);
+  return gatherLanes(table.low[channel], upper) + t * gatherLanes(table.delta[channel], upper);
+}
+
+// The batch kernel: four segments at a time, each end's breakpoint counts and sample computed in
+// lanes (TfPieces::sampleTable), then, for the segments integrateSplit would take as one thin
+// piece, psiTerms' thin series and ExactPieceRule's combination, operation for operation, so
+// every lane has the bits integrate() gives. Other segments (breakpoints inside, thick pieces,
+// zero or negative lengths, non-finite scalars) and the last n % 4 go through integrateSplit.
+inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
+                                                          std::span<const SegmentRequest> requests,
+                                                          glm::vec4* results) {
+  const TfPieces::SampleTable& table = tf.sampleTable();
+  const int breakpoints = tf.count();
+  const std::size_t n = requests.size();
+  const std::size_t whole = n / kLanes * kLanes;
+  for (std::size_t i = 0; i < whole; i += kLanes) {
+    const SegmentRequest* r = requests.data() + i;
+    const Lanes sf{r[0].scalarFront, r[1].scalarFront, r[2].scalarFront, r[3].scalarFront};
+    const Lanes sb{r[0].scalarBack, r[1].scalarBack, r[2].scalarBack, r[3].scalarBack};
+    const Lanes length{r[0].lengthWorld, r[1].lengthWorld, r[2].lengthWorld, r[3].lengthWorld};
+    // Breakpoint counts as TfPieces::counts: each true compare is -1 in its lane.
+    LaneMask frontBelow{}, frontAtOrBelow{}, backBelow{}, backAtOrBelow{};
+    for (int k = 0; k < breakpoints; ++k) {
+      const Lanes b = splat(tf.scalar(k));
+      frontBelow -= b < sf;
+      frontAtOrBelow -= b <= sf;
+      backBelow -= b < sb;
+      backAtOrBelow -= b <= sb;
+    }
+    // ExactIntegrator::onePiece.
+    const LaneMask onePiece = ((sf < sb) & (frontAtOrBelow == backBelow)) |
+                              ((sb < sf) & (frontBelow == backAtOrBelow)) | (sf == sb);
+    // psiTerms' arguments; within the thin regime its clamping changes nothing.
+    const Lanes a = sampleLanes(table, sf, frontAtOrBelow, 3) * length;
+    const Lanes b = sampleLanes(table, sb, backAtOrBelow, 3) * length;
+    const Lanes total = 0.5 * (a + b);
+    const LaneMask thin = onePiece & finiteLanes(sf) & finiteLanes(sb) & (length > splat(0.0)) &
+                          (a >= splat(0.0)) & (b >= splat(0.0)) & (total > splat(0.0)) &
+                          (total < splat(kSeriesDepth));
+    if (thin[0] | thin[1] | thin[2] | thin[3]) {
+      // Lanes that are not thin get harmless arguments; their results are not used.
+      const Lanes t = selectLanes(thin, total, splat(kShortSeriesDepth));
+      const Lanes c = selectLanes(thin, 0.5 * (b - a), splat(0.0));
+      const LaneMask isShort = t < splat(kShortSeriesDepth);
+      const Lanes alpha = selectLanes(isShort, alphaShort(t), alphaSeries(t));
+      const Lanes oneMinusPsi =
+          selectLanes(isShort, oneMinusPsiShort(t, c), oneMinusPsiSeries(t, c));
+      const Lanes d = alpha - oneMinusPsi;
+      const Lanes psiMinusZeta = selectLanes(splat(0.0) < d, d, splat(0.0));  // std::max(0, d)
+      Lanes rgb[3];
+      for (int channel = 0; channel < 3; ++channel) {
+        rgb[channel] = sampleLanes(table, sf, frontAtOrBelow, channel) * oneMinusPsi +
+                       sampleLanes(table, sb, backAtOrBelow, channel) * psiMinusZeta;
+      }
+      for (std::size_t lane = 0; lane < kLanes; ++lane) {
+        if (!thin[lane]) continue;
+        results[i + lane] =
+            glm::vec4(static_cast<float>(rgb[0][lane]), static_cast<float>(rgb[1][lane]),
+                      static_cast<float>(rgb[2][lane]), static_cast<float>(alpha[lane]));
+      }
+    }
+    if (thin[0] & thin[1] & thin[2] & thin[3]) continue;
+    for (std::size_t lane = 0; lane < kLanes; ++lane) {
+      if (thin[lane]) continue;
+      results[i + lane] = glm::vec4(integrateSplit(tf, r[lane].scalarFront, r[lane].scalarBack,
+                                                   r[lane].lengthWorld, ExactPieceRule{}));
+    }
+  }
+  for (std::size_t i = whole; i < n; ++i) {
+    const SegmentRequest& r = requests[i];
+    results[i] =
+        glm::vec4(integrateSplit(tf, r.scalarFront, r.scalarBack, r.lengthWorld, ExactPieceRule{}));
   }
 }
 
 // The same instructions compiled for AVX2 (four lanes per instruction) and for the baseline (two
 // SSE2 halves); no FMA in either, so both round every operation as psiTerms does.
-__attribute__((target("avx2"))) void thinTermsAvx2(const double* total, const double* c,
-                                                   double* alpha, double* oneMinusPsi,
-                                                   double* psiMinusZeta, std::size_t n) {
-  thinTermsLanes(total, c, alpha, oneMinusPsi, psiMinusZeta, n);
+__attribute__((target("avx2"))) void integrateAvx2(const TfPieces& tf,
+                                                   std::span<const SegmentRequest> requests,
+                                                   glm::vec4* results) {
+  integrateLanes(tf, requests, results);
 }
 
-void thinTermsBaseline(const double* total, const double* c, double* alpha, double* oneMinusPsi,
-                       double* psiMinusZeta, std::size_t n) {
-  thinTermsLanes(total, c, alpha, oneMinusPsi, psiMinusZeta, n);
+void integrateBaseline(const TfPieces& tf, std::span<const SegmentRequest> requests,
+                       glm::vec4* results) {
+  integrateLanes(tf, requests, results);
 }
 
 // The reference integrator: every piece integrated in closed form (psi.cpp), ~1e-12 relative.
@@ -68,65 +138,11 @@ class ExactIntegrator final : public Integrator {
     return integrateSplit(pieces_, scalarFront, scalarBack, lengthWorld, ExactPieceRule{});
   }
 
-  // As integrateSplitBatch, but the thin one-piece segments (most of them) are queued and their
-  // Psi terms computed kLanes at a time; the rest go through integrateSplit one by one.
   void integrateBatch(std::span<const SegmentRequest> requests, glm::vec4* results) const override {
-    constexpr std::size_t kChunk = 64;
-    std::array<double, kChunk> total{}, c{}, alpha{}, oneMinusPsi{}, psiMinusZeta{};
-    std::array<glm::dvec3, kChunk> frontColor, backColor;
-    std::array<std::size_t, kChunk> index{};
-    TfPoint back;
-    bool haveBack = false;
-    for (std::size_t begin = 0; begin < requests.size(); begin += kChunk) {
-      const std::size_t end = std::min(requests.size(), begin + kChunk);
-      std::size_t queued = 0;
-      for (std::size_t i = begin; i < end; ++i) {
-        const SegmentRequest& r = requests[i];
-        const TfPoint front =
-            haveBack && r.scalarFront == back.scalar ? back : pieces_.point(r.scalarFront);
-        back = pieces_.point(r.scalarBack);
-        haveBack = true;
-        if (r.lengthWorld > 0.0 && onePiece(front, back)) {
-          // psiTerms' arguments; within the thin regime its clamping changes nothing.
-          const double a = front.sample.tau * r.lengthWorld;
-          const double b = back.sample.tau * r.lengthWorld;
-          const double t = 0.5 * (a + b);
-          if (a >= 0.0 && b >= 0.0 && t > 0.0 && t < kSeriesDepth) {
-            total[queued] = t;
-            c[queued] = 0.5 * (b - a);
-            frontColor[queued] = front.sample.color;
-            backColor[queued] = back.sample.color;
-            index[queued++] = i;
-            continue;
-          }
-        }
-        results[i] =
-            glm::vec4(integrateSplit(pieces_, front, back, r.lengthWorld, ExactPieceRule{}));
-      }
-      if (queued == 0) continue;
-      const std::size_t padded = (queued + kLanes - 1) / kLanes * kLanes;
-      for (std::size_t k = queued; k < padded; ++k) {
-        total[k] = kShortSeriesDepth;
-        c[k] = 0.0;
-      }
-      (avx2_ ? thinTermsAvx2 : thinTermsBaseline)(total.data(), c.data(), alpha.data(),
-                                                  oneMinusPsi.data(), psiMinusZeta.data(), padded);
-      for (std::size_t k = 0; k < queued; ++k) {
-        // ExactPieceRule's combination, operation for operation.
-        results[index[k]] = glm::vec4(
-            glm::dvec4(frontColor[k] * oneMinusPsi[k] + backColor[k] * psiMinusZeta[k], alpha[k]));
-      }
-    }
+    (avx2_ ? integrateAvx2 : integrateBaseline)(pieces_, requests, results);
   }
 
  private:
-  // Whether integrateSplit would integrate the segment as one piece (no breakpoint inside).
-  static bool onePiece(const TfPoint& front, const TfPoint& back) {
-    if (front.scalar < back.scalar) return front.atOrBelow == back.below;
-    if (back.scalar < front.scalar) return front.below == back.atOrBelow;
-    return true;
-  }
-
   TfPieces pieces_;
   bool avx2_;
 };

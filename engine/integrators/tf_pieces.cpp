@@ -22,6 +22,25 @@ TfPieces::TfPieces(const TransferFunction& tf) : scalars_(tf.breakpoints()) {
   for (std::size_t i = 1; i < scalars_.size(); ++i) {
     inverseWidths_[i] = 1.0 / (scalars_[i] - scalars_[i - 1]);
   }
+  const std::size_t n = scalars_.size();
+  table_.base.assign(n + 1, 0.0);
+  table_.inverseWidth.assign(n + 1, 0.0);
+  for (auto& v : table_.low) v.assign(n + 1, 0.0);
+  for (auto& v : table_.delta) v.assign(n + 1, 0.0);
+  for (std::size_t upper = 0; upper <= n; ++upper) {
+    // The operands sample() uses, so that the lookup rounds exactly as it does.
+    const TfSample& lo = samples_[upper == 0 ? 0 : upper - 1];
+    const TfSample& hi = upper == 0 || upper == n ? lo : samples_[upper];
+    const bool interior = upper > 0 && upper < n;
+    table_.base[upper] = interior ? scalars_[upper - 1] : 0.0;
+    table_.inverseWidth[upper] = interior ? inverseWidths_[upper] : 0.0;
+    for (int c = 0; c < 3; ++c) {
+      table_.low[c][upper] = lo.color[c];
+      table_.delta[c][upper] = hi.color[c] - lo.color[c];
+    }
+    table_.low[3][upper] = lo.tau;
+    table_.delta[3][upper] = hi.tau - lo.tau;
+  }
 }
 
 }  // namespace vf::detail

@@ -76,6 +76,14 @@ class TfPieces {
     return {lo.color + t * (hi.color - lo.color), lo.tau + t * (hi.tau - lo.tau)};
   }
   TfSample sample(double s) const { return sample(s, countAtOrBelow(s)); }
+  // sample(s, upper) as table lookups for batch code: for upper in [0, count()], the sample is
+  // low + ((s - base) * inverseWidth) * delta, channel by channel, for any finite s (outside the
+  // breakpoints inverseWidth and delta are 0, so the product adds an exact zero).
+  struct SampleTable {
+    std::vector<double> base, inverseWidth;
+    std::array<std::vector<double>, 4> low, delta;  // red, green, blue, extinction
+  };
+  const SampleTable& sampleTable() const { return table_; }
   TfPoint point(double s) const {
     TfPoint p;
     p.scalar = s;
@@ -93,6 +101,7 @@ class TfPieces {
   // 1 / (scalars_[i] - scalars_[i - 1]) for i >= 1: a product instead of a division per sample.
   std::vector<double> inverseWidths_;
   double maxTau_ = 0.0;
+  SampleTable table_;
 };
 
 // Front-to-back `over` of premultiplied RGBA in double: acc is in front, piece behind.

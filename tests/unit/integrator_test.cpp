@@ -357,6 +357,15 @@ TEST(IntegratorBatch, EveryKindGivesItsSegmentBySegmentResultsBitForBit) {
     requests.push_back({i % 3 == 0 ? scalar(rng) : previous, next, length(rng)});
     previous = next;
   }
+  // Thin pieces (optical depth below 0.1, most segments of a real frame), which the exact batch
+  // computes four at a time, with breakpoint crossings, infinities and ties among them.
+  const double inf = std::numeric_limits<double>::infinity();
+  std::uniform_real_distribution<double> shortLength(0.0, 0.02);
+  for (int i = 0; i < 500; ++i) {
+    const double next = i % 97 == 0 ? inf : (i % 89 == 0 ? -inf : scalar(rng));
+    requests.push_back({i % 7 == 0 ? next : previous, next, i % 53 == 0 ? 0.0 : shortLength(rng)});
+    previous = next;
+  }
   for (const IntegratorKind k : {IntegratorKind::Exact, IntegratorKind::Midpoint,
                                  IntegratorKind::Partial, IntegratorKind::Preintegrated}) {
     IntegratorOptions options = kind(k);
