@@ -218,16 +218,6 @@ class TileSweep {
     list.inlineEntries[k] = e;
   }
 
-  void removeInline(PixelList& list, int k) {
-    for (int j = k + 1; j < list.count; ++j) list.inlineEntries[j - 1] = list.inlineEntries[j];
-    --list.count;
-    if (list.overflowHead >= 0) {
-      const int32_t n = list.overflowHead;
-      list.inlineEntries[list.count++] = s_.pool[n].entry;
-      removeOverflow(list, n);
-    }
-  }
-
   void removeOverflow(PixelList& list, int32_t n) {
     const int32_t prev = s_.pool[n].prev, next = s_.pool[n].next;
     if (prev >= 0) {
@@ -323,32 +313,47 @@ class TileSweep {
   }
 
   // Walks the pixel's ray through every entry that is final below finalZ: always the first
-  // pending entry (in (depth, face) order) that continues the walk.
+  // pending entry (in (depth, face) order) that continues the walk. The walk state lives in locals
+  // and consumed leading inline entries are only counted (head), so the list is compacted and
+  // refilled from its overflow once per call rather than once per entry.
   void advance(int32_t pixel, float finalZ) {
     PixelList& list = s_.pixels[pixel];
     // Opaque before this flush: its segments need not even be integrated.
     const bool opaque = !(out_[pixel].a < 1.0f);
+    const double lengthPerDepth = s_.lengthPerDepth[pixel];
+    int32_t cell = list.cell;
+    float lastDepth = list.lastDepth, lastScalar = list.lastScalar;
+    int head = 0;  // inline entries [0, head) are consumed
+    int count = list.count;
     for (;;) {
-      if (list.count == 0) return;
+      if (head == count && list.overflowHead < 0) break;
       PixelEntry e{};
       bool found = false;
       bool exhausted = false;  // reached an entry that is not final yet
-      for (int k = 0; k < list.count; ++k) {
-        if (!(list.inlineEntries[k].depth < finalZ)) {
+      int k = head;
+      for (; k < count; ++k) {
+        const PixelEntry& candidate = list.inlineEntries[k];
+        if (!(candidate.depth < finalZ)) {
           exhausted = true;
           break;
         }
-        if (continuesWalk(list.inlineEntries[k], list.cell)) {
-          e = list.inlineEntries[k];
-          removeInline(list, k);
+        if (continuesWalk(candidate, cell)) {
           found = true;
           break;
         }
       }
-      if (!found && !exhausted) {
+      if (found) {
+        e = list.inlineEntries[k];
+        if (k == head) {
+          ++head;
+        } else {
+          for (int j = k + 1; j < count; ++j) list.inlineEntries[j - 1] = list.inlineEntries[j];
+          --count;
+        }
+      } else if (!exhausted) {
         for (int32_t n = list.overflowHead; n >= 0 && s_.pool[n].entry.depth < finalZ;
              n = s_.pool[n].next) {
-          if (continuesWalk(s_.pool[n].entry, list.cell)) {
+          if (continuesWalk(s_.pool[n].entry, cell)) {
             e = s_.pool[n].entry;
             removeOverflow(list, n);
             found = true;
@@ -363,19 +368,21 @@ class TileSweep {
         // inconsistent. Once every entry is final, the walk goes on from the cell that the
         // first pending entry's face has on the ray's near side: the ray runs in the closure of
         // both, so its chord and scalars are the same.
-        if (finalZ == kInfinity && list.cell >= 0) {
-          list.cell = nearSideCell(pixel, list.count > 0 ? list.inlineEntries[0].item : -1);
+        if (finalZ == kInfinity && cell >= 0) {
+          const int32_t firstPending =
+              head < count ? list.inlineEntries[head].item : s_.pool[list.overflowHead].entry.item;
+          cell = nearSideCell(pixel, firstPending);
           continue;
         }
-        return;
+        break;
       }
       --s_.live;
-      const int32_t nextCell = cellBeyond(e, list.cell);
-      if (list.cell >= 0) {
-        const double length = (static_cast<double>(e.depth) - static_cast<double>(list.lastDepth)) *
-                              s_.lengthPerDepth[pixel];
+      const int32_t nextCell = cellBeyond(e, cell);
+      if (cell >= 0) {
+        const double length =
+            (static_cast<double>(e.depth) - static_cast<double>(lastDepth)) * lengthPerDepth;
         if (length > 0.0 && !opaque) {
-          s_.requests.push_back(SegmentRequest{list.lastScalar, e.scalar, length});
+          s_.requests.push_back(SegmentRequest{lastScalar, e.scalar, length});
           s_.requestPixels.push_back(pixel);
         }
       }
@@ -383,12 +390,27 @@ class TileSweep {
       // one only by an ill-conditioned depth (rounding at shared edges, or a face whose plane
       // contains the ray) adds no length and does not move the segment start back, so the
       // segments sum to the depth span the walk has reached and nothing is counted twice.
-      if (list.cell < 0 || e.depth > list.lastDepth) {
-        list.lastDepth = e.depth;
-        list.lastScalar = e.scalar;
+      if (cell < 0 || e.depth > lastDepth) {
+        lastDepth = e.depth;
+        lastScalar = e.scalar;
       }
-      list.cell = nextCell;
+      cell = nextCell;
     }
+    // Every overflow entry stays behind every inline one, and the inline slots are full whenever
+    // the overflow is in use (insert relies on both).
+    if (head > 0) {
+      for (int j = head; j < count; ++j) list.inlineEntries[j - head] = list.inlineEntries[j];
+      count -= head;
+    }
+    while (count < kInlineEntries && list.overflowHead >= 0) {
+      const int32_t n = list.overflowHead;
+      list.inlineEntries[count++] = s_.pool[n].entry;
+      removeOverflow(list, n);
+    }
+    list.count = static_cast<uint16_t>(count);
+    list.cell = cell;
+    list.lastDepth = lastDepth;
+    list.lastScalar = lastScalar;
   }
 
   void rasterize(int32_t item, int32_t face) {

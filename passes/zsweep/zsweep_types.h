@@ -283,9 +283,18 @@ inline bool edgeOnChordMiddle(const double* px, const double* py, const float* p
   return true;
 }
 
+// ceil(y) for |y| < 2^52 through an integer conversion: the baseline x86-64 has no rounding
+// instruction, and std::ceil is then a call on the rasterizer's hottest path (once per edge per
+// pixel row).
+inline double ceilSmall(double y) {
+  const double t = static_cast<double>(static_cast<int64_t>(y));  // toward zero
+  return t < y ? t + 1.0 : t;
+}
+
 // First pixel index i with i + 0.5 >= x (x finite), exactly.
 inline double firstCentreAtOrAfter(double x) {
-  double c = std::ceil(x - 0.5);
+  constexpr double kExactIntegers = 4503599627370496.0;  // 2^52
+  double c = std::fabs(x) < kExactIntegers ? ceilSmall(x - 0.5) : std::ceil(x - 0.5);
   if (c - 0.5 >= x) c -= 1.0;
   if (c + 0.5 < x) c += 1.0;
   return c;
