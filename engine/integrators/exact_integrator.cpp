@@ -26,6 +26,14 @@ inline __attribute__((always_inline)) Lanes splat(double v) {
   return Lanes{v, v, v, v};
 }
 
+inline __attribute__((always_inline)) bool anyLane(LaneMask m) {
+  return (m[0] | m[1] | m[2] | m[3]) != 0;
+}
+
+inline __attribute__((always_inline)) bool allLanes(LaneMask m) {
+  return (m[0] & m[1] & m[2] & m[3]) != 0;
+}
+
 // Whether a lane's value is finite (x - x is 0 only then), as a lane mask.
 inline __attribute__((always_inline)) LaneMask finiteLanes(Lanes x) {
   return (x - x) == splat(0.0);
@@ -80,14 +88,21 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
     const LaneMask thin = onePiece & finiteLanes(sf) & finiteLanes(sb) & (length > splat(0.0)) &
                           (a >= splat(0.0)) & (b >= splat(0.0)) & (total > splat(0.0)) &
                           (total < splat(kSeriesDepth));
-    if (thin[0] | thin[1] | thin[2] | thin[3]) {
+    if (anyLane(thin)) {
       // Lanes that are not thin get harmless arguments; their results are not used.
       const Lanes t = selectLanes(thin, total, splat(kShortSeriesDepth));
       const Lanes c = selectLanes(thin, 0.5 * (b - a), splat(0.0));
+      // thinTerms' two regimes, each evaluated only when a lane is in it.
       const LaneMask isShort = t < splat(kShortSeriesDepth);
-      const Lanes alpha = selectLanes(isShort, alphaShort(t), alphaSeries(t));
-      const Lanes oneMinusPsi =
-          selectLanes(isShort, oneMinusPsiShort(t, c), oneMinusPsiSeries(t, c));
+      Lanes alpha{}, oneMinusPsi{};
+      if (!allLanes(isShort)) {
+        alpha = alphaSeries(t);
+        oneMinusPsi = oneMinusPsiSeries(t, c);
+      }
+      if (anyLane(isShort)) {
+        alpha = selectLanes(isShort, alphaShort(t), alpha);
+        oneMinusPsi = selectLanes(isShort, oneMinusPsiShort(t, c), oneMinusPsi);
+      }
       const Lanes d = alpha - oneMinusPsi;
       const Lanes psiMinusZeta = selectLanes(splat(0.0) < d, d, splat(0.0));  // std::max(0, d)
       Lanes rgb[3];
@@ -102,7 +117,7 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
                       static_cast<float>(rgb[2][lane]), static_cast<float>(alpha[lane]));
       }
     }
-    if (thin[0] & thin[1] & thin[2] & thin[3]) continue;
+    if (allLanes(thin)) continue;
     for (std::size_t lane = 0; lane < kLanes; ++lane) {
       if (thin[lane]) continue;
       results[i + lane] = glm::vec4(integrateSplit(tf, r[lane].scalarFront, r[lane].scalarBack,
