@@ -55,7 +55,11 @@ for f in $fuzzers; do
   scratch="$(mktemp -d)"
   seeds=(tests/fuzz/corpus/"$f")
   [ -d tests/fuzz/regressions/"$f" ] && seeds+=(tests/fuzz/regressions/"$f")
+  # A fixed seed makes the run repeatable: CI replays the same mutations of the same corpus, so a
+  # change that breaks a reader fails every time, and exploring further is a longer run with
+  # another seed (tests/fuzz/README.md).
   if ! out="$(./build/asan-ubsan/tests/fuzz/"$f"_fuzz -max_total_time="${VF_FUZZ_SECONDS:-5}" \
+      -seed="${VF_FUZZ_SEED:-1}" \
       -rss_limit_mb=2048 -timeout=10 -max_len=4096 -artifact_prefix="$scratch/" \
       "$scratch" "${seeds[@]}" 2>&1)"; then
     echo "$out" | tail -60
