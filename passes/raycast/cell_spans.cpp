@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -173,8 +174,32 @@ bool extendStartSpan(const glm::dvec3& startPoint, double startT, const TetMesh&
 int integrateSpans(std::span<const CellSpan> spans, double startT, double lengthPerDepth,
                    const Integrator& integrator, double stopAlpha, glm::dvec4& rgba,
                    double tieLength, bool* irregular) {
+  // The ray's segments go to the integrator in batches (no virtual call per segment, and the
+  // exact kind works on several at once), then are composited in order; a batch is short so that
+  // little is integrated in vain beyond an early stop.
+  constexpr std::size_t kBatch = 32;
+  std::array<SegmentRequest, kBatch> requests;
+  std::array<glm::vec4, kBatch> colors;
+  // Whether a span at or before each request's was irregular, for the flag up to the stop.
+  std::array<bool, kBatch> irregularSoFar;
   int segments = 0;
   bool sawIrregular = false;
+  bool stopped = false;
+  std::size_t queued = 0;
+  auto composite = [&] {
+    integrator.integrateBatch(std::span<const SegmentRequest>(requests.data(), queued),
+                              colors.data());
+    for (std::size_t k = 0; k < queued; ++k) {
+      rgba += (1.0 - rgba.a) * glm::dvec4(colors[k]);
+      ++segments;
+      if (rgba.a >= stopAlpha) {
+        sawIrregular = irregularSoFar[k];
+        stopped = true;
+        break;
+      }
+    }
+    queued = 0;
+  };
   double covered = startT;  // the ray before this depth is accounted for
   for (const CellSpan& span : spans) {
     // Bitwise, not logical: no branch in the loop of every ray.
@@ -187,13 +212,16 @@ int integrateSpans(std::span<const CellSpan> spans, double startT, double length
       const double w = (front - span.tFront) / (span.tBack - span.tFront);
       scalarFront += w * (span.scalarBack - span.scalarFront);
     }
-    const glm::dvec4 piece =
-        integrator.integrate(scalarFront, span.scalarBack, (span.tBack - front) * lengthPerDepth);
-    rgba += (1.0 - rgba.a) * piece;
+    requests[queued] =
+        SegmentRequest{scalarFront, span.scalarBack, (span.tBack - front) * lengthPerDepth};
+    irregularSoFar[queued++] = sawIrregular;
     covered = span.tBack;
-    ++segments;
-    if (rgba.a >= stopAlpha) break;
+    if (queued == kBatch) {
+      composite();
+      if (stopped) break;
+    }
   }
+  if (!stopped && queued > 0) composite();
   if (irregular != nullptr) *irregular = sawIrregular;
   return segments;
 }

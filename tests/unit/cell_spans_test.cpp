@@ -15,8 +15,10 @@ namespace {
 
 // Spans are copied from the hits without arithmetic, so they are compared exactly.
 constexpr double kExact = 0.0;
-// The exact integrator against 1 - exp(-tau L): its stated accuracy is 1e-9 relative.
-constexpr double kIntegratorTolerance = 1e-9;
+// The exact integrator against 1 - exp(-tau L) (1e-9 relative), but integrateSpans composites
+// pieces that Integrator::integrateBatch returns in float (as the image is): each is within 2^-24
+// relative of the exact piece, so a few pieces stay within 1e-7.
+constexpr double kIntegratorTolerance = 1e-7;
 
 HitPoint hit(double t, int32_t a, int32_t b, double scalar = 0.0) {
   return {t, scalar, {a, b}};
