@@ -21,6 +21,10 @@ namespace vf::detail {
 namespace {
 
 constexpr double kMaxOpticalDepth = 4.0;
+// Parts of a segment longer than the table: beyond this many, each part is longer than the table
+// and is looked up at its longest entry, an optical depth of 4 at the largest extinction, so the
+// segment is opaque (transmittance below e^-26) for every extinction above 1e-4 of the largest.
+constexpr int kMaxParts = 1 << 16;
 
 class PreintegratedIntegrator final : public Integrator {
  public:
@@ -82,8 +86,12 @@ class PreintegratedIntegrator final : public Integrator {
     const double mid = 0.5 * (sf + sb);
     if (mid < s0_) return constantPiece(pieces_.at(0), length);
     if (mid > s1_) return constantPiece(pieces_.at(pieces_.count() - 1), length);
+    // A NaN length (infinite scalars at both ends make the cut positions NaN) is no length.
+    if (!(length > 0.0)) return glm::dvec4(0.0);
     if (length <= maxLength_) return lookup(sf, sb, length);
-    const int parts = static_cast<int>(std::ceil(length / maxLength_));
+    // Capped (kMaxParts): the cast stays defined and the loop bounded for any length.
+    const int parts =
+        static_cast<int>(std::min(std::ceil(length / maxLength_), static_cast<double>(kMaxParts)));
     const double partLength = length / parts;
     glm::dvec4 acc(0.0);
     for (int p = 0; p < parts; ++p) {

@@ -338,6 +338,23 @@ TEST(IntegratorPreintegrated, LongSegmentsAndOutOfRangeScalarsAreHandled) {
   for (int c = 0; c < 4; ++c) EXPECT_NEAR(p[c], e[c], 2.0 / 63) << c;
 }
 
+TEST(IntegratorPreintegrated, HugeAndUndefinedLengthsStayDefined) {
+  // A segment far longer than the table is cut into at most 2^16 parts: it is opaque (every
+  // extinction of rainbow() is well above 1e-4 of the largest), and the part count, once an
+  // undefined int cast, stays finite. Infinite scalars at both ends (which the renderers never
+  // pass: they clamp scalars to the face's range) make the cut positions NaN; the result may be
+  // NaN, as for NaN scalars, but computing it must be defined behaviour (the sanitizer build
+  // runs this).
+  IntegratorOptions options = kind(IntegratorKind::Preintegrated);
+  options.preintegratedTableSize = 16;
+  const auto pre = makeIntegrator(rainbow(), options);
+  const glm::dvec4 huge = pre->integrate(0.3, 0.6, 1e15);
+  EXPECT_NEAR(huge.a, 1.0, 1e-9);
+  const double inf = std::numeric_limits<double>::infinity();
+  const glm::dvec4 undefinedCuts = pre->integrate(-inf, inf, 1.0);
+  EXPECT_FALSE(undefinedCuts.a > 1.0) << "alpha may be NaN, never above 1";
+}
+
 TEST(IntegratorBatch, EveryKindGivesItsSegmentBySegmentResultsBitForBit) {
   // The renderers integrate in batches whose consecutive segments share an end (the ray's path
   // through consecutive cells); the batch must not change a single bit of any result. The
