@@ -44,13 +44,21 @@ inline __attribute__((always_inline)) Lanes gatherLanes(const std::vector<double
   return Lanes{v[index[0]], v[index[1]], v[index[2]], v[index[3]]};
 }
 
-// TfPieces::sample of channel (0-2 color, 3 extinction) at four finite scalars, given each one's
-// count of breakpoints at or below it.
-inline __attribute__((always_inline)) Lanes sampleLanes(const TfPieces::SampleTable& table, Lanes s,
-                                                        LaneMask upper, int channel) {
-  const Lanes t = (s - gatherLanes(table.base, upper)) * gatherLanes(table.inverseWidth, upper);
-  return gatherLanes(table.low[channel], upper) + t * gatherLanes(table.delta[channel], upper);
-}
+// TfPieces::sample at four finite scalars, given each one's count of breakpoints at or below it:
+// the position within the piece once, then any channel (0-2 color, 3 extinction) from it.
+struct SampleLanes {
+  __attribute__((always_inline))
+  SampleLanes(const TfPieces::SampleTable& table, Lanes s, LaneMask upper)
+      : table_(table),
+        upper_(upper),
+        t_((s - gatherLanes(table.base, upper)) * gatherLanes(table.inverseWidth, upper)) {}
+  __attribute__((always_inline)) Lanes channel(int c) const {
+    return gatherLanes(table_.low[c], upper_) + t_ * gatherLanes(table_.delta[c], upper_);
+  }
+  const TfPieces::SampleTable& table_;
+  LaneMask upper_;
+  Lanes t_;
+};
 
 // The batch kernel: four segments at a time, each end's breakpoint counts and sample computed in
 // lanes (TfPieces::sampleTable), then, for the segments integrateSplit would take as one thin
@@ -82,8 +90,9 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
     const LaneMask onePiece = ((sf < sb) & (frontAtOrBelow == backBelow)) |
                               ((sb < sf) & (frontBelow == backAtOrBelow)) | (sf == sb);
     // psiTerms' arguments; within the thin regime its clamping changes nothing.
-    const Lanes a = sampleLanes(table, sf, frontAtOrBelow, 3) * length;
-    const Lanes b = sampleLanes(table, sb, backAtOrBelow, 3) * length;
+    const SampleLanes front(table, sf, frontAtOrBelow), back(table, sb, backAtOrBelow);
+    const Lanes a = front.channel(3) * length;
+    const Lanes b = back.channel(3) * length;
     const Lanes total = 0.5 * (a + b);
     const LaneMask thin = onePiece & finiteLanes(sf) & finiteLanes(sb) & (length > splat(0.0)) &
                           (a >= splat(0.0)) & (b >= splat(0.0)) & (total > splat(0.0)) &
@@ -107,8 +116,7 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
       const Lanes psiMinusZeta = selectLanes(splat(0.0) < d, d, splat(0.0));  // std::max(0, d)
       Lanes rgb[3];
       for (int channel = 0; channel < 3; ++channel) {
-        rgb[channel] = sampleLanes(table, sf, frontAtOrBelow, channel) * oneMinusPsi +
-                       sampleLanes(table, sb, backAtOrBelow, channel) * psiMinusZeta;
+        rgb[channel] = front.channel(channel) * oneMinusPsi + back.channel(channel) * psiMinusZeta;
       }
       for (std::size_t lane = 0; lane < kLanes; ++lane) {
         if (!thin[lane]) continue;
