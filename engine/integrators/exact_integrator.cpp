@@ -2,9 +2,7 @@
 // or returns one across that boundary (every vector function is always inlined).
 #pragma GCC diagnostic ignored "-Wpsabi"
 
-#include <array>
 #include <cstdint>
-#include <cstring>
 
 #include "engine/integrators/integrator_kinds.h"
 #include "engine/integrators/piece_rules.h"
@@ -101,14 +99,14 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
       // Lanes that are not thin get harmless arguments; their results are not used.
       const Lanes t = selectLanes(thin, total, splat(kShortSeriesDepth));
       const Lanes c = selectLanes(thin, 0.5 * (b - a), splat(0.0));
-      // thinTerms' two regimes, each evaluated only when a lane is in it.
+      // thinTerms' two regimes, each evaluated only when a thin lane is in it.
       const LaneMask isShort = t < splat(kShortSeriesDepth);
       Lanes alpha{}, oneMinusPsi{};
-      if (!allLanes(isShort)) {
+      if (anyLane(thin & ~isShort)) {
         alpha = alphaSeries(t);
         oneMinusPsi = oneMinusPsiSeries(t, c);
       }
-      if (anyLane(isShort)) {
+      if (anyLane(thin & isShort)) {
         alpha = selectLanes(isShort, alphaShort(t), alpha);
         oneMinusPsi = selectLanes(isShort, oneMinusPsiShort(t, c), oneMinusPsi);
       }

@@ -18,22 +18,19 @@ TfPieces::TfPieces(const TransferFunction& tf) : scalars_(tf.breakpoints()) {
   }
   padded_.fill(std::numeric_limits<double>::quiet_NaN());
   for (std::size_t i = 0; i < scalars_.size() && i < kPaddedCount; ++i) padded_[i] = scalars_[i];
-  inverseWidths_.assign(scalars_.size(), 0.0);
-  for (std::size_t i = 1; i < scalars_.size(); ++i) {
-    inverseWidths_[i] = 1.0 / (scalars_[i] - scalars_[i - 1]);
-  }
   const std::size_t n = scalars_.size();
   table_.base.assign(n + 1, 0.0);
   table_.inverseWidth.assign(n + 1, 0.0);
   for (auto& v : table_.low) v.assign(n + 1, 0.0);
   for (auto& v : table_.delta) v.assign(n + 1, 0.0);
   for (std::size_t upper = 0; upper <= n; ++upper) {
-    // The operands sample() uses, so that the lookup rounds exactly as it does.
+    // Interior pieces store their start, 1 / width (a product instead of a division per sample)
+    // and the end-to-end change; the two constant ends store zeros for both.
     const TfSample& lo = samples_[upper == 0 ? 0 : upper - 1];
     const TfSample& hi = upper == 0 || upper == n ? lo : samples_[upper];
     const bool interior = upper > 0 && upper < n;
     table_.base[upper] = interior ? scalars_[upper - 1] : 0.0;
-    table_.inverseWidth[upper] = interior ? inverseWidths_[upper] : 0.0;
+    table_.inverseWidth[upper] = interior ? 1.0 / (scalars_[upper] - scalars_[upper - 1]) : 0.0;
     for (int c = 0; c < 3; ++c) {
       table_.low[c][upper] = lo.color[c];
       table_.delta[c][upper] = hi.color[c] - lo.color[c];

@@ -70,13 +70,15 @@ class TfPieces {
   TfSample sample(double s, int upper) const {
     if (upper <= 0) return samples_.front();
     if (upper >= count()) return samples_.back();
-    const TfSample& lo = samples_[upper - 1];
-    const TfSample& hi = samples_[upper];
-    const double t = (s - scalars_[upper - 1]) * inverseWidths_[upper];
-    return {lo.color + t * (hi.color - lo.color), lo.tau + t * (hi.tau - lo.tau)};
+    const double t = (s - table_.base[upper]) * table_.inverseWidth[upper];
+    TfSample r;
+    for (int c = 0; c < 3; ++c) r.color[c] = table_.low[c][upper] + t * table_.delta[c][upper];
+    r.tau = table_.low[3][upper] + t * table_.delta[3][upper];
+    return r;
   }
   TfSample sample(double s) const { return sample(s, countAtOrBelow(s)); }
-  // sample(s, upper) as table lookups for batch code: for upper in [0, count()], the sample is
+  // The pieces as tables, which sample() and the batch code's lanes read alike (same operands, same
+  // bits): for upper in [0, count()], the sample is
   // low + ((s - base) * inverseWidth) * delta, channel by channel, for any finite s (outside the
   // breakpoints inverseWidth and delta are 0, so the product adds an exact zero).
   struct SampleTable {
@@ -98,8 +100,6 @@ class TfPieces {
   // The breakpoints again, NaN beyond count(), when there are at most kPaddedCount of them.
   std::array<double, kPaddedCount> padded_{};
   std::vector<TfSample> samples_;
-  // 1 / (scalars_[i] - scalars_[i - 1]) for i >= 1: a product instead of a division per sample.
-  std::vector<double> inverseWidths_;
   double maxTau_ = 0.0;
   SampleTable table_;
 };
