@@ -35,6 +35,9 @@ constexpr double kRootSlack = 1e-12;
 // How many faces ahead in sweep order the sweep prefetches face records.
 constexpr std::size_t kPrefetchAhead = 8;
 
+// How many touched pixels ahead a flush prefetches pixel state.
+constexpr std::size_t kPrefetchPixelsAhead = 6;
+
 // Live pixel-list entries per tile pixel beyond which the sweep flushes even before reaching the
 // target Z (a face spanning the whole depth would otherwise postpone every flush).
 constexpr std::size_t kGuardEntriesPerPixel = 16;
@@ -241,7 +244,17 @@ class TileSweep {
   void flushTouched(float sweepZ) {
     notePeak();
     const Stopwatch watch;
-    for (const int32_t p : s_.touched) {
+    const std::size_t touchedCount = s_.touched.size();
+    for (std::size_t t = 0; t < touchedCount; ++t) {
+      // Touched pixels come in insertion order, scattered over the tile: fetch their state ahead.
+      if (t + kPrefetchPixelsAhead < touchedCount) {
+        const int32_t ahead = s_.touched[t + kPrefetchPixelsAhead];
+        __builtin_prefetch(&s_.pixels[ahead]);
+        __builtin_prefetch(reinterpret_cast<const char*>(&s_.pixels[ahead]) + 64);
+        __builtin_prefetch(&out_[ahead]);
+        __builtin_prefetch(&s_.lengthPerDepth[ahead]);
+      }
+      const int32_t p = s_.touched[t];
       s_.pixels[p].touched = 0;
       advance(p, sweepZ);
       if (s_.requests.size() >= kBatchSegments) compositeRequests();
