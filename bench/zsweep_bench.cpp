@@ -127,11 +127,15 @@ int main(int argc, char** argv) {
       {"spx1024/threads:2/tiles:16", 0, 1024, 2, 16, vf::IndexKind::Octree},
       {"spx1024/threads:1/tiles:16", 0, 1024, 1, 16, vf::IndexKind::Octree},
       {"spx1024/threads:1/tiles:1", 0, 1024, 1, 1, vf::IndexKind::Octree},
+      {"spx1024/threads:1/tiles:8", 0, 1024, 1, 8, vf::IndexKind::Octree},
+      {"spx1024/threads:1/tiles:24", 0, 1024, 1, 24, vf::IndexKind::Octree},
+      {"spx1024/threads:1/tiles:32", 0, 1024, 1, 32, vf::IndexKind::Octree},
       {"spx1024/threads:2/tiles:16/index:none", 0, 1024, 2, 16, vf::IndexKind::None},
       {"spx2_512/threads:2/tiles:16", 2, 512, 2, 16, vf::IndexKind::Octree},
       {"spx2_1024/threads:2/tiles:16", 2, 1024, 2, 16, vf::IndexKind::Octree},
       {"spx2_1024/threads:1/tiles:16", 2, 1024, 1, 16, vf::IndexKind::Octree},
       {"spx2_1024/threads:1/tiles:1", 2, 1024, 1, 1, vf::IndexKind::Octree},
+      {"spx2_1024/threads:1/tiles:32", 2, 1024, 1, 32, vf::IndexKind::Octree},
       {"spx3_1024/threads:2/tiles:16", 3, 1024, 2, 16, vf::IndexKind::Octree},
   };
   for (const Point& p : points) {

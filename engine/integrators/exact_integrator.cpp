@@ -42,19 +42,45 @@ inline __attribute__((always_inline)) Lanes gatherLanes(const std::vector<double
   return Lanes{v[index[0]], v[index[1]], v[index[2]], v[index[3]]};
 }
 
-// TfPieces::sample at four finite scalars, given each one's count of breakpoints at or below it:
-// the position within the piece once, then any channel (0-2 color, 3 extinction) from it.
-struct SampleLanes {
-  __attribute__((always_inline))
-  SampleLanes(const TfPieces::SampleTable& table, Lanes s, LaneMask upper)
-      : table_(table),
-        upper_(upper),
-        t_((s - gatherLanes(table.base, upper)) * gatherLanes(table.inverseWidth, upper)) {}
-  __attribute__((always_inline)) Lanes channel(int c) const {
-    return gatherLanes(table_.low[c], upper_) + t_ * gatherLanes(table_.delta[c], upper_);
+// The sample table's coefficients of the piece each of four lanes is in (TfPieces::sampleTable).
+// Consecutive segments of a ray mostly lie in one piece, so when every lane has the same piece the
+// coefficients are one load and a broadcast each instead of a four-load gather.
+struct PieceLanes {
+  Lanes base, inverseWidth;
+  Lanes low[4], delta[4];  // red, green, blue, extinction
+};
+
+inline __attribute__((always_inline)) PieceLanes pieceLanes(const TfPieces::SampleTable& table,
+                                                            LaneMask upper) {
+  PieceLanes p;
+  if (allLanes(upper == LaneMask{upper[0], upper[0], upper[0], upper[0]})) {
+    const auto k = static_cast<std::size_t>(upper[0]);
+    p.base = splat(table.base[k]);
+    p.inverseWidth = splat(table.inverseWidth[k]);
+    for (int c = 0; c < 4; ++c) {
+      p.low[c] = splat(table.low[c][k]);
+      p.delta[c] = splat(table.delta[c][k]);
+    }
+  } else {
+    p.base = gatherLanes(table.base, upper);
+    p.inverseWidth = gatherLanes(table.inverseWidth, upper);
+    for (int c = 0; c < 4; ++c) {
+      p.low[c] = gatherLanes(table.low[c], upper);
+      p.delta[c] = gatherLanes(table.delta[c], upper);
+    }
   }
-  const TfPieces::SampleTable& table_;
-  LaneMask upper_;
+  return p;
+}
+
+// TfPieces::sample at four finite scalars from their pieces' coefficients: the position within
+// the piece once, then any channel (0-2 color, 3 extinction) from it.
+struct SampleLanes {
+  __attribute__((always_inline)) SampleLanes(const PieceLanes& pieces, Lanes s)
+      : pieces_(pieces), t_((s - pieces.base) * pieces.inverseWidth) {}
+  __attribute__((always_inline)) Lanes channel(int c) const {
+    return pieces_.low[c] + t_ * pieces_.delta[c];
+  }
+  const PieceLanes& pieces_;
   Lanes t_;
 };
 
@@ -88,7 +114,11 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
     const LaneMask onePiece = ((sf < sb) & (frontAtOrBelow == backBelow)) |
                               ((sb < sf) & (frontBelow == backAtOrBelow)) | (sf == sb);
     // psiTerms' arguments; within the thin regime its clamping changes nothing.
-    const SampleLanes front(table, sf, frontAtOrBelow), back(table, sb, backAtOrBelow);
+    // Both ends in one piece (the common case): the same coefficients, gathered once.
+    const PieceLanes frontPieces = pieceLanes(table, frontAtOrBelow);
+    const PieceLanes backPieces =
+        allLanes(frontAtOrBelow == backAtOrBelow) ? frontPieces : pieceLanes(table, backAtOrBelow);
+    const SampleLanes front(frontPieces, sf), back(backPieces, sb);
     const Lanes a = front.channel(3) * length;
     const Lanes b = back.channel(3) * length;
     const Lanes total = 0.5 * (a + b);

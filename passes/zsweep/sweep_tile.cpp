@@ -331,6 +331,8 @@ class TileSweep {
   // refilled from its overflow once per call rather than once per entry.
   void advance(int32_t pixel, float finalZ) {
     PixelList& list = s_.pixels[pixel];
+    // Nothing pending (most pixels in the final pass): the walk would change nothing.
+    if (list.count == 0 && list.overflowHead < 0) return;
     // Opaque before this flush: its segments need not even be integrated.
     const bool opaque = !(out_[pixel].a < 1.0f);
     const double lengthPerDepth = s_.lengthPerDepth[pixel];
