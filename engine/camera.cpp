@@ -1,7 +1,9 @@
 #include "engine/camera.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include <glm/geometric.hpp>
 
@@ -92,6 +94,27 @@ glm::dvec2 View::project(const glm::dvec3& world) const {
 
 double View::lengthPerDepth(double xPx, double yPx) const {
   return glm::length(rayAt(xPx, yPx).direction);
+}
+
+void View::lengthsPerDepth(int column0, int row0, int columns, int rows,
+                           std::span<double> out) const {
+  if (camera_.parallelProjection) {
+    std::fill(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(columns) * rows,
+              glm::length(forward_));
+    return;
+  }
+  // rayAt's terms, the column and the row parts each computed once.
+  std::vector<glm::dvec3> columnTerms(static_cast<std::size_t>(columns));
+  for (int i = 0; i < columns; ++i) {
+    const double ndcX = 2.0 * (column0 + i + 0.5) / width_ - 1.0;
+    columnTerms[i] = (ndcX * halfHeight_ * aspect_) * right_;
+  }
+  for (int j = 0; j < rows; ++j) {
+    const double ndcY = 1.0 - 2.0 * (row0 + j + 0.5) / height_;
+    const glm::dvec3 rowTerm = (ndcY * halfHeight_) * up_;
+    double* row = out.data() + static_cast<std::ptrdiff_t>(j) * columns;
+    for (int i = 0; i < columns; ++i) row[i] = glm::length(forward_ + (columnTerms[i] + rowTerm));
+  }
 }
 
 }  // namespace vf

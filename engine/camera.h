@@ -6,6 +6,8 @@
 // are ndcX = 2 (i + 0.5) / W - 1 (left to right) and ndcY = 1 - 2 (j + 0.5) / H (bottom to top).
 // The view angle is the full vertical angle; the parallel scale is half the viewport height in
 // world units (both as in VTK).
+#include <span>
+
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
@@ -66,6 +68,9 @@ class View {
   glm::dvec2 project(const glm::dvec3& world) const;
   // Length in world units of the ray through screen point (xPx, yPx) per unit of view depth.
   double lengthPerDepth(double xPx, double yPx) const;
+  // lengthPerDepth at the centres of the pixels [column0, column0 + columns) x [row0, row0 + rows),
+  // row by row into out (columns * rows values), bit for bit as pixel by pixel.
+  void lengthsPerDepth(int column0, int row0, int columns, int rows, std::span<double> out) const;
 
  private:
   Camera camera_;

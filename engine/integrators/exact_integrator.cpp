@@ -2,6 +2,7 @@
 // or returns one across that boundary (every vector function is always inlined).
 #pragma GCC diagnostic ignored "-Wpsabi"
 
+#include <cmath>
 #include <cstdint>
 
 #include "engine/integrators/integrator_kinds.h"
@@ -72,6 +73,16 @@ inline __attribute__((always_inline)) PieceLanes pieceLanes(const TfPieces::Samp
   return p;
 }
 
+// The fused multiply-add of four lanes (psi_thin.h `madd`), lane by lane: in the AVX2 + FMA
+// kernel one FMA instruction for all four, elsewhere std::fma (the same bits, slowly).
+struct LanesFma {
+  __attribute__((always_inline)) Lanes operator()(Lanes x, Lanes y, Lanes z) const {
+    Lanes r{};
+    for (std::size_t lane = 0; lane < kLanes; ++lane) r[lane] = std::fma(x[lane], y[lane], z[lane]);
+    return r;
+  }
+};
+
 // TfPieces::sample at four finite scalars from their pieces' coefficients: the position within
 // the piece once, then any channel (0-2 color, 3 extinction) from it.
 struct SampleLanes {
@@ -89,9 +100,10 @@ struct SampleLanes {
 // piece, psiTerms' thin series and ExactPieceRule's combination, operation for operation, so
 // every lane has the bits integrate() gives. Other segments (breakpoints inside, thick pieces,
 // zero or negative lengths, non-finite scalars) and the last n % 4 go through integrateSplit.
+template <class Madd>
 inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
                                                           std::span<const SegmentRequest> requests,
-                                                          glm::vec4* results) {
+                                                          glm::vec4* results, Madd madd) {
   const TfPieces::SampleTable& table = tf.sampleTable();
   const int breakpoints = tf.count();
   const std::size_t n = requests.size();
@@ -133,8 +145,8 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
       const LaneMask isShort = t < splat(kShortSeriesDepth);
       Lanes alpha{}, oneMinusPsi{};
       if (anyLane(thin & ~isShort)) {
-        alpha = alphaSeries(t);
-        oneMinusPsi = oneMinusPsiSeries(t, c);
+        alpha = alphaSeries(t, madd);
+        oneMinusPsi = oneMinusPsiSeries(t, c, madd);
       }
       if (anyLane(thin & isShort)) {
         alpha = selectLanes(isShort, alphaShort(t), alpha);
@@ -167,24 +179,25 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
   }
 }
 
-// The same instructions compiled for AVX2 (four lanes per instruction) and for the baseline (two
-// SSE2 halves); no FMA in either, so both round every operation as psiTerms does.
-__attribute__((target("avx2"))) void integrateAvx2(const TfPieces& tf,
-                                                   std::span<const SegmentRequest> requests,
-                                                   glm::vec4* results) {
-  integrateLanes(tf, requests, results);
+// The same instructions compiled for AVX2 with FMA (four lanes per instruction) and for the
+// baseline (two SSE2 halves, the series' fused multiply-adds by std::fma); both round every
+// operation as psiTerms does.
+__attribute__((target("avx2,fma"))) void integrateAvx2(const TfPieces& tf,
+                                                       std::span<const SegmentRequest> requests,
+                                                       glm::vec4* results) {
+  integrateLanes(tf, requests, results, LanesFma{});
 }
 
 void integrateBaseline(const TfPieces& tf, std::span<const SegmentRequest> requests,
                        glm::vec4* results) {
-  integrateLanes(tf, requests, results);
+  integrateLanes(tf, requests, results, LanesFma{});
 }
 
 // The reference integrator: every piece integrated in closed form (psi.cpp), ~1e-12 relative.
 class ExactIntegrator final : public Integrator {
  public:
   explicit ExactIntegrator(const TransferFunction& tf)
-      : pieces_(tf), avx2_(__builtin_cpu_supports("avx2")) {}
+      : pieces_(tf), avx2_(__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {}
   glm::dvec4 integrate(double scalarFront, double scalarBack, double lengthWorld) const override {
     return integrateSplit(pieces_, scalarFront, scalarBack, lengthWorld, ExactPieceRule{});
   }

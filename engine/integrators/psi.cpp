@@ -125,6 +125,13 @@ double dawson(double x) {
   return kInvSqrtPi * std::exp(-xp * xp) * sum;
 }
 
+// thinTerms compiled twice, the FMA instruction set's copy chosen at load time where the CPU has
+// it (elsewhere std::fma is a library call, slower, with the same bits).
+__attribute__((target_clones("fma", "default"))) ThinTerms<double> thinTermsAnyCpu(double total,
+                                                                                   double c) {
+  return thinTerms(total, c);
+}
+
 PsiTerms psiTerms(double a, double b) {
   PsiTerms r;
   a = std::min(std::max(a, 0.0), kMaxDepth);
@@ -135,7 +142,7 @@ PsiTerms psiTerms(double a, double b) {
   const double c = 0.5 * (b - a);
   if (total < kSeriesDepth) {
     // Thin pieces, most of every image: polynomials only (psi_thin.h), shared with the batch.
-    const ThinTerms<double> thin = thinTerms(total, c);
+    const ThinTerms<double> thin = thinTermsAnyCpu(total, c);
     r.alpha = thin.alpha;
     r.zeta = 1.0 - r.alpha;
     r.oneMinusPsi = thin.oneMinusPsi;

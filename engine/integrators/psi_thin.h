@@ -6,6 +6,7 @@
 // the baseline, whose vector arguments would travel another way (GCC's -Wpsabi).
 #include <algorithm>
 #include <array>
+#include <cmath>
 
 namespace vf::detail {
 
@@ -71,11 +72,20 @@ template <class T>
   return total * (1.0 - total * (0.5 - total * (kInv6 - total * (kInv24 - total / 120.0))));
 }
 
-template <class T>
-[[gnu::always_inline]] inline T alphaSeries(T total) {
+// The Horner steps of the long series are fused multiply-adds (x * y + z rounded once), through
+// `madd`, so that the scalar and the batch code give the same bits: the scalar's std::fma and the
+// lanes' FMA instructions are both the correctly rounded value.
+struct ScalarFma {
+  [[gnu::always_inline]] double operator()(double x, double y, double z) const {
+    return std::fma(x, y, z);
+  }
+};
+
+template <class T, class Madd>
+[[gnu::always_inline]] inline T alphaSeries(T total, Madd madd) {
   T sum{};
 #pragma GCC unroll 10
-  for (int n = kAlphaOrder; n >= 1; --n) sum = sum * total + kSeries.alpha[n];
+  for (int n = kAlphaOrder; n >= 1; --n) sum = madd(sum, total, T{} + kSeries.alpha[n]);
   return sum * total;
 }
 
@@ -93,32 +103,32 @@ template <class T>
   return p1 - 0.5 * p2 + kInv6 * p3 - kInv24 * p4;
 }
 
-template <class T>
-[[gnu::always_inline]] inline T oneMinusPsiSeries(T total, T c) {
+template <class T, class Madd>
+[[gnu::always_inline]] inline T oneMinusPsiSeries(T total, T c, Madd madd) {
   // Inner Horner in T per power of c (independent chains), outer Horner in c.
   std::array<T, kSeriesOrder + 1> q{};
 #pragma GCC unroll 9
   for (int k = 0; k <= kSeriesOrder; ++k) {
     T inner{};
 #pragma GCC unroll 9
-    for (int j = kSeriesOrder - k; j >= 0; --j) inner = inner * total + kSeries.s[k][j];
+    for (int j = kSeriesOrder - k; j >= 0; --j) inner = madd(inner, total, T{} + kSeries.s[k][j]);
     q[k] = inner;
   }
   T sum{};
 #pragma GCC unroll 9
-  for (int k = kSeriesOrder; k >= 0; --k) sum = sum * c + q[k];
+  for (int k = kSeriesOrder; k >= 0; --k) sum = madd(sum, c, q[k]);
   return sum;
 }
 
 // alpha, 1 - Psi and Psi - zeta of a piece with 0 < total < kSeriesDepth and c = (b - a) / 2.
-inline ThinTerms<double> thinTerms(double total, double c) {
+[[gnu::always_inline]] inline ThinTerms<double> thinTerms(double total, double c) {
   ThinTerms<double> r{};
   if (total < kShortSeriesDepth) {
     r.alpha = alphaShort(total);
     r.oneMinusPsi = oneMinusPsiShort(total, c);
   } else {
-    r.alpha = alphaSeries(total);
-    r.oneMinusPsi = oneMinusPsiSeries(total, c);
+    r.alpha = alphaSeries(total, ScalarFma{});
+    r.oneMinusPsi = oneMinusPsiSeries(total, c, ScalarFma{});
   }
   // Psi - zeta = (1 - zeta) - (1 - Psi): both are about T and T/2, so nothing cancels.
   r.psiMinusZeta = std::max(0.0, r.alpha - r.oneMinusPsi);

@@ -140,13 +140,7 @@ class TileSweep {
     s_.poolUsed = 0;
     s_.freeHead = -1;
     s_.live = 0;
-    const int w = tile_.width();
-    for (int j = 0; j < tile_.height(); ++j) {
-      for (int i = 0; i < w; ++i) {
-        s_.lengthPerDepth[static_cast<std::size_t>(j) * w + i] =
-            ctx_.view.lengthPerDepth(tile_.x0 + i + 0.5, tile_.y0 + j + 0.5);
-      }
-    }
+    ctx_.view.lengthsPerDepth(tile_.x0, tile_.y0, tile_.width(), tile_.height(), s_.lengthPerDepth);
   }
 
   static bool less(const PixelEntry& a, const PixelEntry& b) {
@@ -340,7 +334,50 @@ class TileSweep {
     float lastDepth = list.lastDepth, lastScalar = list.lastScalar;
     int head = 0;  // inline entries [0, head) are consumed
     int count = list.count;
+    // Consumes entry e, after which the ray is in nextCell.
+    auto consume = [&](const PixelEntry& e, int32_t nextCell) {
+      --s_.live;
+      if (cell >= 0) {
+        const double length =
+            (static_cast<double>(e.depth) - static_cast<double>(lastDepth)) * lengthPerDepth;
+        if (length > 0.0 && !opaque) {
+          s_.requests.push_back(SegmentRequest{lastScalar, e.scalar, length});
+          s_.requestPixels.push_back(pixel);
+        }
+      }
+      // Inside the mesh the ray's depth never goes back: an entry that sorts behind the last
+      // one only by an ill-conditioned depth (rounding at shared edges, or a face whose plane
+      // contains the ray) adds no length and does not move the segment start back, so the
+      // segments sum to the depth span the walk has reached and nothing is counted twice.
+      if (cell < 0 || e.depth > lastDepth) {
+        lastDepth = e.depth;
+        lastScalar = e.scalar;
+      }
+      cell = nextCell;
+    };
     for (;;) {
+      // The common case first: the first pending entry is final and continues the walk (what
+      // the search below would find first), with one lookup of its cells.
+      while (head < count) {
+        const PixelEntry& e = list.inlineEntries[head];
+        if (!(e.depth < finalZ)) break;
+        const auto& cells = s_.itemCells[e.item];
+        int32_t nextCell = 0;
+        if (cell >= 0) {
+          if (cells[0] == cell) {
+            nextCell = cells[1];
+          } else if (cells[1] == cell) {
+            nextCell = cells[0];
+          } else {
+            break;
+          }
+        } else {
+          if (cells[1] >= 0) break;
+          nextCell = cells[0];
+        }
+        ++head;
+        consume(e, nextCell);
+      }
       if (head == count && list.overflowHead < 0) break;
       PixelEntry e{};
       bool found = false;
@@ -391,25 +428,7 @@ class TileSweep {
         }
         break;
       }
-      --s_.live;
-      const int32_t nextCell = cellBeyond(e, cell);
-      if (cell >= 0) {
-        const double length =
-            (static_cast<double>(e.depth) - static_cast<double>(lastDepth)) * lengthPerDepth;
-        if (length > 0.0 && !opaque) {
-          s_.requests.push_back(SegmentRequest{lastScalar, e.scalar, length});
-          s_.requestPixels.push_back(pixel);
-        }
-      }
-      // Inside the mesh the ray's depth never goes back: an entry that sorts behind the last
-      // one only by an ill-conditioned depth (rounding at shared edges, or a face whose plane
-      // contains the ray) adds no length and does not move the segment start back, so the
-      // segments sum to the depth span the walk has reached and nothing is counted twice.
-      if (cell < 0 || e.depth > lastDepth) {
-        lastDepth = e.depth;
-        lastScalar = e.scalar;
-      }
-      cell = nextCell;
+      consume(e, cellBeyond(e, cell));
     }
     // Every overflow entry stays behind every inline one, and the inline slots are full whenever
     // the overflow is in use (insert relies on both).
