@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 #include "engine/integrators/integrator_kinds.h"
 #include "engine/integrators/piece_rules.h"
@@ -95,6 +96,28 @@ struct SampleLanes {
   Lanes t_;
 };
 
+// Four lanes' results, rounded to float (as glm::vec4's conversion rounds each), written as four
+// RGBA values: a 4 x 4 transposition in registers instead of sixteen scalar stores.
+using FloatLanes = float __attribute__((vector_size(16)));
+static_assert(sizeof(glm::vec4) == sizeof(FloatLanes));
+
+inline __attribute__((always_inline)) void storeTransposed(Lanes r, Lanes g, Lanes b, Lanes a,
+                                                           glm::vec4* out) {
+  const FloatLanes rf = __builtin_convertvector(r, FloatLanes);
+  const FloatLanes gf = __builtin_convertvector(g, FloatLanes);
+  const FloatLanes bf = __builtin_convertvector(b, FloatLanes);
+  const FloatLanes af = __builtin_convertvector(a, FloatLanes);
+  const FloatLanes rg01 = __builtin_shufflevector(rf, gf, 0, 4, 1, 5);
+  const FloatLanes ba01 = __builtin_shufflevector(bf, af, 0, 4, 1, 5);
+  const FloatLanes rg23 = __builtin_shufflevector(rf, gf, 2, 6, 3, 7);
+  const FloatLanes ba23 = __builtin_shufflevector(bf, af, 2, 6, 3, 7);
+  const FloatLanes lanes[4] = {__builtin_shufflevector(rg01, ba01, 0, 1, 4, 5),
+                               __builtin_shufflevector(rg01, ba01, 2, 3, 6, 7),
+                               __builtin_shufflevector(rg23, ba23, 0, 1, 4, 5),
+                               __builtin_shufflevector(rg23, ba23, 2, 3, 6, 7)};
+  std::memcpy(static_cast<void*>(out), lanes, sizeof lanes);
+}
+
 // The batch kernel: four segments at a time, each end's breakpoint counts and sample computed in
 // lanes (TfPieces::sampleTable), then, for the segments integrateSplit would take as one thin
 // piece, psiTerms' thin series and ExactPieceRule's combination, operation for operation, so
@@ -157,6 +180,10 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
       Lanes rgb[3];
       for (int channel = 0; channel < 3; ++channel) {
         rgb[channel] = front.channel(channel) * oneMinusPsi + back.channel(channel) * psiMinusZeta;
+      }
+      if (allLanes(thin)) {
+        storeTransposed(rgb[0], rgb[1], rgb[2], alpha, results + i);
+        continue;
       }
       for (std::size_t lane = 0; lane < kLanes; ++lane) {
         if (!thin[lane]) continue;

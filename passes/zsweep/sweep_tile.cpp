@@ -49,7 +49,9 @@ constexpr std::size_t kBatchSegments = 512;
 struct Edge {
   double ax, ay, bx, by;
   double slope;  // (bx - ax) / (by - ay), unused for horizontal edges
-  enum Kind { kLower, kUpper, kHorizontal } kind;
+  double slack;  // kRootSlack relative to the largest magnitudes of the face's rows
+  // kPixelByPixel: the rows' crossings are not finite (never for finite polygons).
+  enum Kind { kLower, kUpper, kHorizontal, kPixelByPixel } kind;
 };
 
 class TileSweep {
@@ -190,8 +192,8 @@ class TileSweep {
     if (list.overflowTail < 0) list.overflowTail = node;
   }
 
+  // (The caller counts the entry in s_.live.)
   void insert(int32_t pixel, const PixelEntry& e) {
-    ++s_.live;
     PixelList& list = s_.pixels[pixel];
     if (!list.touched) {
       list.touched = 1;
@@ -335,8 +337,9 @@ class TileSweep {
     int head = 0;  // inline entries [0, head) are consumed
     int count = list.count;
     // Consumes entry e, after which the ray is in nextCell.
+    std::size_t consumed = 0;
     auto consume = [&](const PixelEntry& e, int32_t nextCell) {
-      --s_.live;
+      ++consumed;
       if (cell >= 0) {
         const double length =
             (static_cast<double>(e.depth) - static_cast<double>(lastDepth)) * lengthPerDepth;
@@ -441,6 +444,7 @@ class TileSweep {
       list.inlineEntries[count++] = s_.pool[n].entry;
       removeOverflow(list, n);
     }
+    s_.live -= consumed;
     list.count = static_cast<uint16_t>(count);
     list.cell = cell;
     list.lastDepth = lastDepth;
@@ -502,6 +506,15 @@ class TileSweep {
     const int w = tile_.width();
     const float anchorX = anchorOf(rect.x0, rect.x1);
     const float anchorY = anchorOf(rect.y0, rect.y1);
+    // One slack per edge, for its farthest row from its start: a wider zone of exact decisions
+    // than each row's own would be, so every decision stays exact.
+    for (int k = 0; k < count; ++k) {
+      Edge& e = edges[k];
+      if (e.kind == Edge::kHorizontal) continue;
+      const double rowsReach = std::max(std::fabs(j0 + 0.5 - e.ay), std::fabs(j1 - 0.5 - e.ay));
+      e.slack = kRootSlack * (1.0 + std::fabs(e.ax) + rowsReach * std::fabs(e.slope));
+      if (!std::isfinite(e.slack)) e.kind = Edge::kPixelByPixel;
+    }
 
     for (int j = j0; j < j1; ++j) {
       const double cy = j + 0.5;
@@ -515,15 +528,13 @@ class TileSweep {
           if (s != o) hi = lo - 1;
           continue;
         }
-        const double t = (cy - e.ay) * e.slope;
-        const double root = e.ax + t;
-        const double slack = kRootSlack * (1.0 + std::fabs(e.ax) + std::fabs(t));
-        if (!std::isfinite(root)) {
-          // Cannot happen for finite polygons; decide pixel by pixel to stay exact.
+        if (e.kind == Edge::kPixelByPixel) {
           while (lo <= hi && !inside(lo)) ++lo;
           while (hi >= lo && !inside(hi)) --hi;
           continue;
         }
+        const double root = e.ax + (cy - e.ay) * e.slope;
+        const double slack = e.slack;
         if (e.kind == Edge::kLower) {
           // Inside from the first centre at or after the root.
           if (lo + 0.5 > root + slack) continue;
@@ -560,6 +571,7 @@ class TileSweep {
       const float rowB = r.b0 + r.by * dy;
       const int32_t rowBase = (j - tile_.y0) * w - tile_.x0;
       counters_.intersections += hi - lo + 1;
+      s_.live += static_cast<std::size_t>(hi - lo + 1);
       for (int i = lo; i <= hi; ++i) {
         const float dx = (static_cast<float>(i) + 0.5f) - anchorX;
         float a = rowA + r.ax * dx;
