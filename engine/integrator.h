@@ -1,5 +1,6 @@
 #pragma once
 // Ray-segment integrators shared by every mesh method (DESIGN.md "Optical model").
+#include <cstring>
 #include <memory>
 #include <span>
 
@@ -36,8 +37,15 @@ std::unique_ptr<Integrator> makeIntegrator(const TransferFunction& tf,
 
 // Front-to-back `over` on premultiplied RGBA: dst is in front, src behind.
 inline void compositeUnder(glm::vec4& accumulated, const glm::vec4& behind) {
+  // glm::vec4's own operators, as one vector operation each (same per-channel arithmetic).
+  using Rgba = float __attribute__((vector_size(16)));
+  static_assert(sizeof(Rgba) == sizeof(glm::vec4));
+  Rgba acc, piece;
+  std::memcpy(&acc, &accumulated, sizeof acc);
+  std::memcpy(&piece, &behind, sizeof piece);
   const float transmittance = 1.0f - accumulated.a;
-  accumulated += transmittance * behind;
+  acc += transmittance * piece;
+  std::memcpy(static_cast<void*>(&accumulated), &acc, sizeof acc);
 }
 
 }  // namespace vf
