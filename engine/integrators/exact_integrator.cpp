@@ -159,17 +159,23 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
     const Lanes total = 0.5 * (a + b);
     const LaneMask thin = onePiece & finiteLanes(sf) & finiteLanes(sb) & (length > splat(0.0)) &
                           (a >= splat(0.0)) & (b >= splat(0.0)) & (total > splat(0.0)) &
-                          (total < splat(kSeriesDepth));
+                          (total < splat(kMediumSeriesDepth));
     if (anyLane(thin)) {
       // Lanes that are not thin get harmless arguments; their results are not used.
       const Lanes t = selectLanes(thin, total, splat(kShortSeriesDepth));
       const Lanes c = selectLanes(thin, 0.5 * (b - a), splat(0.0));
-      // thinTerms' two regimes, each evaluated only when a thin lane is in it.
+      // thinTerms' three regimes, each evaluated only when a thin lane is in it.
       const LaneMask isShort = t < splat(kShortSeriesDepth);
+      const LaneMask isMedium = ~(t < splat(kSeriesDepth));
       Lanes alpha{}, oneMinusPsi{};
-      if (anyLane(thin & ~isShort)) {
+      if (anyLane(thin & ~isShort & ~isMedium)) {
         alpha = alphaSeries(t, madd);
         oneMinusPsi = oneMinusPsiSeries(t, c, madd);
+      }
+      if (anyLane(thin & isMedium)) {
+        alpha = selectLanes(isMedium, alphaSeries(t, madd, kMediumSeries), alpha);
+        oneMinusPsi =
+            selectLanes(isMedium, oneMinusPsiSeries(t, c, madd, kMediumSeries), oneMinusPsi);
       }
       if (anyLane(thin & isShort)) {
         alpha = selectLanes(isShort, alphaShort(t), alpha);

@@ -140,7 +140,7 @@ PsiTerms psiTerms(double a, double b) {
   if (!(total > 0.0)) return r;
   // Written as p(x) = a x + c x^2 = T x - c x (1 - x), the exponent of Psi.
   const double c = 0.5 * (b - a);
-  if (total < kSeriesDepth) {
+  if (total < kMediumSeriesDepth) {
     // Thin pieces, most of every image: polynomials only (psi_thin.h), shared with the batch.
     const ThinTerms<double> thin = thinTermsAnyCpu(total, c);
     r.alpha = thin.alpha;

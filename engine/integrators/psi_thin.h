@@ -13,9 +13,13 @@ namespace vf::detail {
 // Below this total depth 1 - Psi is its series in T and c with kSeriesOrder moments, and alpha
 // its Taylor polynomial: no transcendental function, for the thin pieces that most segments are.
 // Since 0 <= p <= T < 1 the moments are below T^n and the series alternates with decreasing
-// terms, and 1 - Psi >= T / 4, so the relative error is below 4 T^8 / 9! < 1.2e-13.
+// terms, and 1 - Psi >= T / 4 (T <= 1/2), so the relative error of N moments is below
+// 4 T^N / (N + 1)!: with 8 moments below kSeriesDepth under 1.2e-13, with 14 moments below
+// kMediumSeriesDepth under 2e-16.
 inline constexpr double kSeriesDepth = 0.1;
 inline constexpr int kSeriesOrder = 8;
+inline constexpr double kMediumSeriesDepth = 0.5;
+inline constexpr int kMediumSeriesOrder = 14;
 // Below this total depth four moments suffice (relative error <= T^4 / 40 < 3e-14).
 inline constexpr double kShortSeriesDepth = 1e-3;
 inline constexpr double kInv3 = 1.0 / 3.0;
@@ -27,8 +31,10 @@ inline constexpr double kInv35 = 1.0 / 35.0;
 inline constexpr double kInv70 = 1.0 / 70.0;
 inline constexpr double kInv140 = 1.0 / 140.0;
 inline constexpr double kInv630 = 1.0 / 630.0;
-// Taylor terms of alpha = 1 - e^-T kept: the first dropped one, T^11 / 11!, is below 3e-18 T.
+// Taylor terms of alpha = 1 - e^-T kept: the first dropped one, T^11 / 11!, is below 3e-18 T
+// (T < 0.1); T^17 / 17! below 2e-20 T (T < 0.5).
 inline constexpr int kAlphaOrder = 10;
+inline constexpr int kMediumAlphaOrder = 16;
 
 constexpr double factorialOf(int n) {
   double f = 1.0;
@@ -40,24 +46,30 @@ constexpr double factorialOf(int n) {
 // p = T x - c x (1 - x), which the Beta integrals give as
 // M_n = sum_k C(n, k) (-c)^k T^(n-k) n! k! / (n + k + 1)!. s[k][j] is the coefficient of
 // c^k T^j in 1 - Psi (n = j + k).
+template <int Order, int AlphaOrder>
 struct SeriesCoefficients {
-  std::array<std::array<double, kSeriesOrder + 1>, kSeriesOrder + 1> s{};
-  std::array<double, kAlphaOrder + 1> alpha{};
+  static constexpr int kOrder = Order;
+  static constexpr int kAlpha = AlphaOrder;
+  std::array<std::array<double, Order + 1>, Order + 1> s{};
+  std::array<double, AlphaOrder + 1> alpha{};
 };
 
-constexpr SeriesCoefficients makeSeriesCoefficients() {
-  SeriesCoefficients c;
-  for (int n = 1; n <= kSeriesOrder; ++n) {
+template <int Order, int AlphaOrder>
+constexpr SeriesCoefficients<Order, AlphaOrder> makeSeriesCoefficients() {
+  SeriesCoefficients<Order, AlphaOrder> c;
+  for (int n = 1; n <= Order; ++n) {
     for (int k = 0; k <= n; ++k) {
       const double sign = (n + 1 + k) % 2 == 0 ? 1.0 : -1.0;
       c.s[k][n - k] = sign * factorialOf(n) / (factorialOf(n - k) * factorialOf(n + k + 1));
     }
   }
-  for (int n = 1; n <= kAlphaOrder; ++n) c.alpha[n] = (n % 2 == 1 ? 1.0 : -1.0) / factorialOf(n);
+  for (int n = 1; n <= AlphaOrder; ++n) c.alpha[n] = (n % 2 == 1 ? 1.0 : -1.0) / factorialOf(n);
   return c;
 }
 
-inline constexpr SeriesCoefficients kSeries = makeSeriesCoefficients();
+inline constexpr auto kSeries = makeSeriesCoefficients<kSeriesOrder, kAlphaOrder>();
+inline constexpr auto kMediumSeries =
+    makeSeriesCoefficients<kMediumSeriesOrder, kMediumAlphaOrder>();
 
 template <class T>
 struct ThinTerms {
@@ -81,11 +93,11 @@ struct ScalarFma {
   }
 };
 
-template <class T, class Madd>
-[[gnu::always_inline]] inline T alphaSeries(T total, Madd madd) {
+template <class T, class Madd, class Coefficients = decltype(kSeries)>
+[[gnu::always_inline]] inline T alphaSeries(T total, Madd madd, const Coefficients& k = kSeries) {
   T sum{};
-#pragma GCC unroll 10
-  for (int n = kAlphaOrder; n >= 1; --n) sum = madd(sum, total, T{} + kSeries.alpha[n]);
+#pragma GCC unroll 16
+  for (int n = Coefficients::kAlpha; n >= 1; --n) sum = madd(sum, total, T{} + k.alpha[n]);
   return sum * total;
 }
 
@@ -103,32 +115,38 @@ template <class T>
   return p1 - 0.5 * p2 + kInv6 * p3 - kInv24 * p4;
 }
 
-template <class T, class Madd>
-[[gnu::always_inline]] inline T oneMinusPsiSeries(T total, T c, Madd madd) {
+template <class T, class Madd, class Coefficients = decltype(kSeries)>
+[[gnu::always_inline]] inline T oneMinusPsiSeries(T total, T c, Madd madd,
+                                                  const Coefficients& coefficients = kSeries) {
   // Inner Horner in T per power of c (independent chains), outer Horner in c.
-  std::array<T, kSeriesOrder + 1> q{};
-#pragma GCC unroll 9
-  for (int k = 0; k <= kSeriesOrder; ++k) {
+  constexpr int order = Coefficients::kOrder;
+  std::array<T, order + 1> q{};
+#pragma GCC unroll 16
+  for (int k = 0; k <= order; ++k) {
     T inner{};
-#pragma GCC unroll 9
-    for (int j = kSeriesOrder - k; j >= 0; --j) inner = madd(inner, total, T{} + kSeries.s[k][j]);
+#pragma GCC unroll 16
+    for (int j = order - k; j >= 0; --j) inner = madd(inner, total, T{} + coefficients.s[k][j]);
     q[k] = inner;
   }
   T sum{};
-#pragma GCC unroll 9
-  for (int k = kSeriesOrder; k >= 0; --k) sum = madd(sum, c, q[k]);
+#pragma GCC unroll 16
+  for (int k = order; k >= 0; --k) sum = madd(sum, c, q[k]);
   return sum;
 }
 
-// alpha, 1 - Psi and Psi - zeta of a piece with 0 < total < kSeriesDepth and c = (b - a) / 2.
+// alpha, 1 - Psi and Psi - zeta of a piece with 0 < total < kMediumSeriesDepth and
+// c = (b - a) / 2.
 [[gnu::always_inline]] inline ThinTerms<double> thinTerms(double total, double c) {
   ThinTerms<double> r{};
   if (total < kShortSeriesDepth) {
     r.alpha = alphaShort(total);
     r.oneMinusPsi = oneMinusPsiShort(total, c);
-  } else {
+  } else if (total < kSeriesDepth) {
     r.alpha = alphaSeries(total, ScalarFma{});
     r.oneMinusPsi = oneMinusPsiSeries(total, c, ScalarFma{});
+  } else {
+    r.alpha = alphaSeries(total, ScalarFma{}, kMediumSeries);
+    r.oneMinusPsi = oneMinusPsiSeries(total, c, ScalarFma{}, kMediumSeries);
   }
   // Psi - zeta = (1 - zeta) - (1 - Psi): both are about T and T/2, so nothing cancels.
   r.psiMinusZeta = std::max(0.0, r.alpha - r.oneMinusPsi);

@@ -135,6 +135,29 @@ TEST(IntegratorExact, LinearExtinctionMatchesQuadrature) {
   }
 }
 
+TEST(IntegratorExact, SeriesRegimesMeetTheQuadratureAtTheirBounds) {
+  // psiTerms switches from four moments to 8 at T = 1e-3, to 14 at T = 0.1 and to the closed
+  // form at T = 0.5: on both sides of each switch, for extinction rising, constant and falling
+  // (c from -T to T), every term agrees with quadrature to the exact integrator's promise.
+  const Quadrature q;
+  for (const double bound : {1e-3, 0.1, 0.5}) {
+    for (const double total : {bound * (1 - 1e-12), bound, bound * (1 + 1e-12)}) {
+      for (const double slope : {-1.0, -0.5, 0.0, 0.3, 1.0}) {
+        const double c = slope * total;
+        const double a = total - c, b = total + c;
+        const detail::PsiTerms p = detail::psiTerms(a, b);
+        const long double psi = psiByQuadrature(q, a, b);
+        const long double zeta = std::exp(-0.5L * (a + b));
+        EXPECT_LE(relativeError(p.alpha, static_cast<double>(1 - zeta)), kExactRelative) << total;
+        EXPECT_LE(relativeError(p.oneMinusPsi, static_cast<double>(1 - psi)), kExactRelative)
+            << total << " " << slope;
+        EXPECT_LE(relativeError(p.psiMinusZeta, static_cast<double>(psi - zeta)), kExactRelative)
+            << total << " " << slope;
+      }
+    }
+  }
+}
+
 TEST(IntegratorExact, ExtremeDepthsStayFinite) {
   for (double a : {0.0, 1e-300, 1e-30, 1.0, 1e30, 1e300, HUGE_VAL}) {
     for (double b : {0.0, 1e-300, 1e-30, 1.0, 1e30, 1e300, HUGE_VAL}) {
