@@ -40,7 +40,7 @@ inline __attribute__((always_inline)) LaneMask finiteLanes(Lanes x) {
 }
 
 inline __attribute__((always_inline)) Lanes gatherLanes(const std::vector<double>& v,
-                                                        LaneMask index) {
+                                                        const LaneMask& index) {
   return Lanes{v[index[0]], v[index[1]], v[index[2]], v[index[3]]};
 }
 
@@ -53,7 +53,7 @@ struct PieceLanes {
 };
 
 inline __attribute__((always_inline)) PieceLanes pieceLanes(const TfPieces::SampleTable& table,
-                                                            LaneMask upper) {
+                                                            const LaneMask& upper) {
   PieceLanes p;
   if (allLanes(upper == LaneMask{upper[0], upper[0], upper[0], upper[0]})) {
     const auto k = static_cast<std::size_t>(upper[0]);

@@ -125,12 +125,20 @@ double dawson(double x) {
   return kInvSqrtPi * std::exp(-xp * xp) * sum;
 }
 
-// thinTerms compiled twice, the FMA instruction set's copy chosen at load time where the CPU has
-// it (elsewhere std::fma is a library call, slower, with the same bits).
-__attribute__((target_clones("fma", "default"))) ThinTerms<double> thinTermsAnyCpu(double total,
-                                                                                   double c) {
+namespace {
+
+// thinTerms compiled twice, the copy with FMA instructions taken where the CPU has them (elsewhere
+// std::fma is a library call, slower, with the same bits). Chosen per call rather than through
+// target_clones: an ifunc resolver runs before the sanitizer runtimes are ready.
+__attribute__((target("fma"))) ThinTerms<double> thinTermsFma(double total, double c) {
   return thinTerms(total, c);
 }
+
+ThinTerms<double> thinTermsBaseline(double total, double c) {
+  return thinTerms(total, c);
+}
+
+}  // namespace
 
 PsiTerms psiTerms(double a, double b) {
   PsiTerms r;
@@ -142,7 +150,8 @@ PsiTerms psiTerms(double a, double b) {
   const double c = 0.5 * (b - a);
   if (total < kMediumSeriesDepth) {
     // Thin pieces, most of every image: polynomials only (psi_thin.h), shared with the batch.
-    const ThinTerms<double> thin = thinTermsAnyCpu(total, c);
+    const ThinTerms<double> thin =
+        __builtin_cpu_supports("fma") ? thinTermsFma(total, c) : thinTermsBaseline(total, c);
     r.alpha = thin.alpha;
     r.zeta = 1.0 - r.alpha;
     r.oneMinusPsi = thin.oneMinusPsi;
