@@ -230,18 +230,18 @@ void integrateBaseline(const TfPieces& tf, std::span<const SegmentRequest> reque
 class ExactIntegrator final : public Integrator {
  public:
   explicit ExactIntegrator(const TransferFunction& tf)
-      : pieces_(tf), avx2_(__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {}
+      : pieces_(tf), avx2Fma_(__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {}
   glm::dvec4 integrate(double scalarFront, double scalarBack, double lengthWorld) const override {
     return integrateSplit(pieces_, scalarFront, scalarBack, lengthWorld, ExactPieceRule{});
   }
 
   void integrateBatch(std::span<const SegmentRequest> requests, glm::vec4* results) const override {
-    (avx2_ ? integrateAvx2 : integrateBaseline)(pieces_, requests, results);
+    (avx2Fma_ ? integrateAvx2 : integrateBaseline)(pieces_, requests, results);
   }
 
  private:
   TfPieces pieces_;
-  bool avx2_;
+  bool avx2Fma_;
 };
 
 // Constant color and extinction per piece, evaluated at the piece's midpoint. Error per piece

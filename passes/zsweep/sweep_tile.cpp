@@ -359,27 +359,13 @@ class TileSweep {
       cell = nextCell;
     };
     for (;;) {
-      // The common case first: the first pending entry is final and continues the walk (what
-      // the search below would find first), with one lookup of its cells.
+      // The common case first, without the search's bookkeeping: the first pending entry is
+      // final and continues the walk (what the search below would find first).
       while (head < count) {
         const PixelEntry& e = list.inlineEntries[head];
-        if (!(e.depth < finalZ)) break;
-        const auto& cells = s_.itemCells[e.item];
-        int32_t nextCell = 0;
-        if (cell >= 0) {
-          if (cells[0] == cell) {
-            nextCell = cells[1];
-          } else if (cells[1] == cell) {
-            nextCell = cells[0];
-          } else {
-            break;
-          }
-        } else {
-          if (cells[1] >= 0) break;
-          nextCell = cells[0];
-        }
+        if (!(e.depth < finalZ) || !continuesWalk(e, cell)) break;
         ++head;
-        consume(e, nextCell);
+        consume(e, cellBeyond(e, cell));
       }
       if (head == count && list.overflowHead < 0) break;
       PixelEntry e{};
