@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 
 #include "engine/integrators/integrator_kinds.h"
 #include "engine/integrators/piece_rules.h"
@@ -52,18 +53,25 @@ struct PieceLanes {
   Lanes low[4], delta[4];  // red, green, blue, extinction
 };
 
+inline __attribute__((always_inline)) PieceLanes broadcastPiece(const TfPieces::SampleTable& table,
+                                                                std::size_t k) {
+  PieceLanes p;
+  p.base = splat(table.base[k]);
+  p.inverseWidth = splat(table.inverseWidth[k]);
+  for (int c = 0; c < 4; ++c) {
+    p.low[c] = splat(table.low[c][k]);
+    p.delta[c] = splat(table.delta[c][k]);
+  }
+  return p;
+}
+
 inline __attribute__((always_inline)) PieceLanes pieceLanes(const TfPieces::SampleTable& table,
                                                             const LaneMask& upper) {
-  PieceLanes p;
   if (allLanes(upper == LaneMask{upper[0], upper[0], upper[0], upper[0]})) {
-    const auto k = static_cast<std::size_t>(upper[0]);
-    p.base = splat(table.base[k]);
-    p.inverseWidth = splat(table.inverseWidth[k]);
-    for (int c = 0; c < 4; ++c) {
-      p.low[c] = splat(table.low[c][k]);
-      p.delta[c] = splat(table.delta[c][k]);
-    }
-  } else {
+    return broadcastPiece(table, static_cast<std::size_t>(upper[0]));
+  }
+  PieceLanes p;
+  {
     p.base = gatherLanes(table.base, upper);
     p.inverseWidth = gatherLanes(table.inverseWidth, upper);
     for (int c = 0; c < 4; ++c) {
@@ -131,29 +139,49 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
   const int breakpoints = tf.count();
   const std::size_t n = requests.size();
   const std::size_t whole = n / kLanes * kLanes;
+  // The piece (breakpoints below it) that every end of the last counted group lay strictly
+  // inside, and its open bounds: consecutive segments of a ray mostly stay in one piece, and when
+  // all eight ends of a group lie strictly inside it their breakpoint counts are all `piece`, so
+  // the group needs no counting (a non-finite end fails the bounds and is counted).
+  constexpr double kUnbounded = std::numeric_limits<double>::infinity();
+  int piece = 0;
+  Lanes pieceLower = splat(kUnbounded), pieceUpper = splat(-kUnbounded);  // none yet
   for (std::size_t i = 0; i < whole; i += kLanes) {
     const SegmentRequest* r = requests.data() + i;
     const Lanes sf{r[0].scalarFront, r[1].scalarFront, r[2].scalarFront, r[3].scalarFront};
     const Lanes sb{r[0].scalarBack, r[1].scalarBack, r[2].scalarBack, r[3].scalarBack};
     const Lanes length{r[0].lengthWorld, r[1].lengthWorld, r[2].lengthWorld, r[3].lengthWorld};
-    // Breakpoint counts as TfPieces::counts: each true compare is -1 in its lane.
-    LaneMask frontBelow{}, frontAtOrBelow{}, backBelow{}, backAtOrBelow{};
-    for (int k = 0; k < breakpoints; ++k) {
-      const Lanes b = splat(tf.scalar(k));
-      frontBelow -= b < sf;
-      frontAtOrBelow -= b <= sf;
-      backBelow -= b < sb;
-      backAtOrBelow -= b <= sb;
+    LaneMask onePiece;
+    PieceLanes frontPieces, otherBackPieces;
+    const PieceLanes* backPieces = &frontPieces;
+    if (allLanes((pieceLower < sf) & (sf < pieceUpper) & (pieceLower < sb) & (sb < pieceUpper))) {
+      onePiece = ~LaneMask{};
+      frontPieces = broadcastPiece(table, static_cast<std::size_t>(piece));
+    } else {
+      // Breakpoint counts as TfPieces::counts: each true compare is -1 in its lane.
+      LaneMask frontBelow{}, frontAtOrBelow{}, backBelow{}, backAtOrBelow{};
+      for (int k = 0; k < breakpoints; ++k) {
+        const Lanes b = splat(tf.scalar(k));
+        frontBelow -= b < sf;
+        frontAtOrBelow -= b <= sf;
+        backBelow -= b < sb;
+        backAtOrBelow -= b <= sb;
+      }
+      // ExactIntegrator::onePiece.
+      onePiece = ((sf < sb) & (frontAtOrBelow == backBelow)) |
+                 ((sb < sf) & (frontBelow == backAtOrBelow)) | (sf == sb);
+      // Both ends in one piece (the common case): the same coefficients, gathered once.
+      frontPieces = pieceLanes(table, frontAtOrBelow);
+      if (!allLanes(frontAtOrBelow == backAtOrBelow)) {
+        otherBackPieces = pieceLanes(table, backAtOrBelow);
+        backPieces = &otherBackPieces;
+      }
+      piece = static_cast<int>(frontBelow[0]);
+      pieceLower = splat(piece > 0 ? tf.scalar(piece - 1) : -kUnbounded);
+      pieceUpper = splat(piece < breakpoints ? tf.scalar(piece) : kUnbounded);
     }
-    // ExactIntegrator::onePiece.
-    const LaneMask onePiece = ((sf < sb) & (frontAtOrBelow == backBelow)) |
-                              ((sb < sf) & (frontBelow == backAtOrBelow)) | (sf == sb);
     // psiTerms' arguments; within the thin regime its clamping changes nothing.
-    // Both ends in one piece (the common case): the same coefficients, gathered once.
-    const PieceLanes frontPieces = pieceLanes(table, frontAtOrBelow);
-    const PieceLanes backPieces =
-        allLanes(frontAtOrBelow == backAtOrBelow) ? frontPieces : pieceLanes(table, backAtOrBelow);
-    const SampleLanes front(frontPieces, sf), back(backPieces, sb);
+    const SampleLanes front(frontPieces, sf), back(*backPieces, sb);
     const Lanes a = front.channel(3) * length;
     const Lanes b = back.channel(3) * length;
     const Lanes total = 0.5 * (a + b);
@@ -162,24 +190,27 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
                           (total < splat(kMediumSeriesDepth));
     if (anyLane(thin)) {
       // Lanes that are not thin get harmless arguments; their results are not used.
-      const Lanes t = selectLanes(thin, total, splat(kShortSeriesDepth));
+      const Lanes t = selectLanes(thin, total, splat(0.5 * kLowSeriesDepth));
       const Lanes c = selectLanes(thin, 0.5 * (b - a), splat(0.0));
       // thinTerms' three regimes, each evaluated only when a thin lane is in it.
-      const LaneMask isShort = t < splat(kShortSeriesDepth);
+      const LaneMask isLow = t < splat(kLowSeriesDepth);
       const LaneMask isMedium = ~(t < splat(kSeriesDepth));
       Lanes alpha{}, oneMinusPsi{};
-      if (anyLane(thin & ~isShort & ~isMedium)) {
-        alpha = alphaSeries(t, madd);
-        oneMinusPsi = oneMinusPsiSeries(t, c, madd);
+      if (anyLane(isLow)) {
+        alpha = alphaSeries(t, madd, kLowSeries);
+        oneMinusPsi = oneMinusPsiSeries(t, c, madd, kLowSeries);
       }
-      if (anyLane(thin & isMedium)) {
-        alpha = selectLanes(isMedium, alphaSeries(t, madd, kMediumSeries), alpha);
-        oneMinusPsi =
-            selectLanes(isMedium, oneMinusPsiSeries(t, c, madd, kMediumSeries), oneMinusPsi);
-      }
-      if (anyLane(thin & isShort)) {
-        alpha = selectLanes(isShort, alphaShort(t), alpha);
-        oneMinusPsi = selectLanes(isShort, oneMinusPsiShort(t, c), oneMinusPsi);
+      if (!allLanes(isLow)) {
+        if (anyLane(thin & ~isLow & ~isMedium)) {
+          const LaneMask isMiddle = ~isLow & ~isMedium;
+          alpha = selectLanes(isMiddle, alphaSeries(t, madd), alpha);
+          oneMinusPsi = selectLanes(isMiddle, oneMinusPsiSeries(t, c, madd), oneMinusPsi);
+        }
+        if (anyLane(thin & isMedium)) {
+          alpha = selectLanes(isMedium, alphaSeries(t, madd, kMediumSeries), alpha);
+          oneMinusPsi =
+              selectLanes(isMedium, oneMinusPsiSeries(t, c, madd, kMediumSeries), oneMinusPsi);
+        }
       }
       const Lanes d = alpha - oneMinusPsi;
       const Lanes psiMinusZeta = selectLanes(splat(0.0) < d, d, splat(0.0));  // std::max(0, d)

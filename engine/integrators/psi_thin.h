@@ -14,28 +14,21 @@ namespace vf::detail {
 // its Taylor polynomial: no transcendental function, for the thin pieces that most segments are.
 // Since 0 <= p <= T < 1 the moments are below T^n and the series alternates with decreasing
 // terms, and 1 - Psi >= T / 4 (T <= 1/2), so the relative error of N moments is below
-// 4 T^N / (N + 1)!: with 8 moments below kSeriesDepth under 1.2e-13, with 14 moments below
-// kMediumSeriesDepth under 2e-16.
+// 4 T^N / (N + 1)!: with 6 moments below kLowSeriesDepth under 5.1e-14, with 8 moments below
+// kSeriesDepth under 1.2e-13, with 14 moments below kMediumSeriesDepth under 2e-16. The thinnest
+// regime covers most pieces of fine meshes (three quarters of SPX subdivided twice, where a
+// third of the pieces lie in [1e-3, 0.02)), so four lanes rarely need two regimes.
+inline constexpr double kLowSeriesDepth = 0.02;
+inline constexpr int kLowSeriesOrder = 6;
 inline constexpr double kSeriesDepth = 0.1;
 inline constexpr int kSeriesOrder = 8;
 inline constexpr double kMediumSeriesDepth = 0.5;
 inline constexpr int kMediumSeriesOrder = 14;
-// Below this total depth four moments suffice (relative error <= T^4 / 40 < 3e-14).
-inline constexpr double kShortSeriesDepth = 1e-3;
-inline constexpr double kInv3 = 1.0 / 3.0;
-inline constexpr double kInv6 = 1.0 / 6.0;
-inline constexpr double kInv15 = 1.0 / 15.0;
-inline constexpr double kInv24 = 1.0 / 24.0;
-inline constexpr double kInv30 = 1.0 / 30.0;
-inline constexpr double kInv35 = 1.0 / 35.0;
-inline constexpr double kInv70 = 1.0 / 70.0;
-inline constexpr double kInv140 = 1.0 / 140.0;
-inline constexpr double kInv630 = 1.0 / 630.0;
-// Taylor terms of alpha = 1 - e^-T kept: the first dropped one, T^11 / 11!, is below 3e-18 T
-// (T < 0.1); T^17 / 17! below 2e-20 T (T < 0.5).
+// Taylor terms of alpha = 1 - e^-T kept: the first dropped one, T^8 / 8!, is below 4e-17 T
+// (T < 0.02); T^11 / 11! below 3e-18 T (T < 0.1); T^17 / 17! below 2e-20 T (T < 0.5).
+inline constexpr int kLowAlphaOrder = 7;
 inline constexpr int kAlphaOrder = 10;
 inline constexpr int kMediumAlphaOrder = 16;
-
 constexpr double factorialOf(int n) {
   double f = 1.0;
   for (int i = 2; i <= n; ++i) f *= i;
@@ -67,6 +60,7 @@ constexpr SeriesCoefficients<Order, AlphaOrder> makeSeriesCoefficients() {
   return c;
 }
 
+inline constexpr auto kLowSeries = makeSeriesCoefficients<kLowSeriesOrder, kLowAlphaOrder>();
 inline constexpr auto kSeries = makeSeriesCoefficients<kSeriesOrder, kAlphaOrder>();
 inline constexpr auto kMediumSeries =
     makeSeriesCoefficients<kMediumSeriesOrder, kMediumAlphaOrder>();
@@ -78,13 +72,7 @@ struct ThinTerms {
   T psiMinusZeta;
 };
 
-// Five Taylor terms of 1 - e^-T (T < kShortSeriesDepth): the first dropped one is below 2e-18 T.
-template <class T>
-[[gnu::always_inline]] inline T alphaShort(T total) {
-  return total * (1.0 - total * (0.5 - total * (kInv6 - total * (kInv24 - total / 120.0))));
-}
-
-// The Horner steps of the long series are fused multiply-adds (x * y + z rounded once), through
+// The Horner steps of the series are fused multiply-adds (x * y + z rounded once), through
 // `madd`, so that the scalar and the batch code give the same bits: the scalar's std::fma and the
 // lanes' FMA instructions are both the correctly rounded value.
 struct ScalarFma {
@@ -95,24 +83,11 @@ struct ScalarFma {
 
 template <class T, class Madd, class Coefficients = decltype(kSeries)>
 [[gnu::always_inline]] inline T alphaSeries(T total, Madd madd, const Coefficients& k = kSeries) {
-  T sum{};
+  // Horner from the highest coefficient itself (fma(0, T, x) would be x again).
+  T sum = T{} + k.alpha[Coefficients::kAlpha];
 #pragma GCC unroll 16
-  for (int n = Coefficients::kAlpha; n >= 1; --n) sum = madd(sum, total, T{} + k.alpha[n]);
+  for (int n = Coefficients::kAlpha - 1; n >= 1; --n) sum = madd(sum, total, T{} + k.alpha[n]);
   return sum * total;
-}
-
-// The first four moments of the series (relative error <= T^4 / 40 < 3e-14), with products
-// by rounded reciprocals instead of divisions (one rounding more per term).
-template <class T>
-[[gnu::always_inline]] inline T oneMinusPsiShort(T total, T c) {
-  const T t2 = total * total;
-  const T c2 = c * c;
-  const T p1 = 0.5 * total - kInv6 * c;
-  const T p2 = kInv3 * t2 - kInv6 * total * c + kInv30 * c2;
-  const T p3 = 0.25 * t2 * total - 0.15 * t2 * c + 0.05 * total * c2 - kInv140 * c2 * c;
-  const T p4 = 0.2 * t2 * t2 - 2.0 * kInv15 * t2 * total * c + 2.0 * kInv35 * t2 * c2 -
-               kInv70 * total * c2 * c + kInv630 * c2 * c2;
-  return p1 - 0.5 * p2 + kInv6 * p3 - kInv24 * p4;
 }
 
 template <class T, class Madd, class Coefficients = decltype(kSeries)>
@@ -123,14 +98,14 @@ template <class T, class Madd, class Coefficients = decltype(kSeries)>
   std::array<T, order + 1> q{};
 #pragma GCC unroll 16
   for (int k = 0; k <= order; ++k) {
-    T inner{};
+    T inner = T{} + coefficients.s[k][order - k];
 #pragma GCC unroll 16
-    for (int j = order - k; j >= 0; --j) inner = madd(inner, total, T{} + coefficients.s[k][j]);
+    for (int j = order - k - 1; j >= 0; --j) inner = madd(inner, total, T{} + coefficients.s[k][j]);
     q[k] = inner;
   }
-  T sum{};
+  T sum = q[order];
 #pragma GCC unroll 16
-  for (int k = order; k >= 0; --k) sum = madd(sum, c, q[k]);
+  for (int k = order - 1; k >= 0; --k) sum = madd(sum, c, q[k]);
   return sum;
 }
 
@@ -138,9 +113,9 @@ template <class T, class Madd, class Coefficients = decltype(kSeries)>
 // c = (b - a) / 2.
 [[gnu::always_inline]] inline ThinTerms<double> thinTerms(double total, double c) {
   ThinTerms<double> r{};
-  if (total < kShortSeriesDepth) {
-    r.alpha = alphaShort(total);
-    r.oneMinusPsi = oneMinusPsiShort(total, c);
+  if (total < kLowSeriesDepth) {
+    r.alpha = alphaSeries(total, ScalarFma{}, kLowSeries);
+    r.oneMinusPsi = oneMinusPsiSeries(total, c, ScalarFma{}, kLowSeries);
   } else if (total < kSeriesDepth) {
     r.alpha = alphaSeries(total, ScalarFma{});
     r.oneMinusPsi = oneMinusPsiSeries(total, c, ScalarFma{});

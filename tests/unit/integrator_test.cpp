@@ -1,6 +1,8 @@
 // Integrators against closed forms and an independent quadrature (DESIGN.md "Optical model").
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -136,11 +138,11 @@ TEST(IntegratorExact, LinearExtinctionMatchesQuadrature) {
 }
 
 TEST(IntegratorExact, SeriesRegimesMeetTheQuadratureAtTheirBounds) {
-  // psiTerms switches from four moments to 8 at T = 1e-3, to 14 at T = 0.1 and to the closed
+  // psiTerms switches from 6 moments to 8 at T = 0.02, to 14 at T = 0.1 and to the closed
   // form at T = 0.5: on both sides of each switch, for extinction rising, constant and falling
   // (c from -T to T), every term agrees with quadrature to the exact integrator's promise.
   const Quadrature q;
-  for (const double bound : {1e-3, 0.1, 0.5}) {
+  for (const double bound : {0.02, 0.1, 0.5}) {
     for (const double total : {bound * (1 - 1e-12), bound, bound * (1 + 1e-12)}) {
       for (const double slope : {-1.0, -0.5, 0.0, 0.3, 1.0}) {
         const double c = slope * total;
@@ -404,6 +406,19 @@ TEST(IntegratorBatch, EveryKindGivesItsSegmentBySegmentResultsBitForBit) {
   for (int i = 0; i < 500; ++i) {
     const double next = i % 97 == 0 ? inf : (i % 89 == 0 ? -inf : scalar(rng));
     requests.push_back({i % 7 == 0 ? next : previous, next, i % 53 == 0 ? 0.0 : shortLength(rng)});
+    previous = next;
+  }
+  // A ray drifting slowly through the pieces, as through a fine mesh: most groups of four have
+  // all their ends inside one piece (which the exact batch recognises without counting), and the
+  // drift sometimes stops exactly on a breakpoint or jumps across one. Depths span every regime
+  // of the thin series (below 0.02, below 0.1, below 0.5) and beyond.
+  std::uniform_real_distribution<double> drift(-0.004, 0.006), depthScale(-7.0, 0.3);
+  const std::array<double, 7> breakpoints = {0.0, 0.2, 0.3, 0.5, 0.7, 0.8, 1.0};
+  for (int i = 0; i < 2000; ++i) {
+    double next = std::clamp(previous + drift(rng), -0.1, 1.1);
+    if (i % 41 == 0) next = breakpoints[static_cast<std::size_t>(i / 41) % breakpoints.size()];
+    if (i % 67 == 0) next = scalar(rng);
+    requests.push_back({previous, next, std::pow(10.0, depthScale(rng))});
     previous = next;
   }
   for (const IntegratorKind k : {IntegratorKind::Exact, IntegratorKind::Midpoint,
