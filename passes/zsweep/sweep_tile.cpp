@@ -49,9 +49,10 @@ constexpr std::size_t kBatchSegments = 512;
 struct Edge {
   double ax, ay, bx, by;
   double slope;  // (bx - ax) / (by - ay), unused for horizontal edges
-  double slack;  // kRootSlack relative to the largest magnitudes of the face's rows
-  // kPixelByPixel: the rows' crossings are not finite (never for finite polygons).
-  enum Kind { kLower, kUpper, kHorizontal, kPixelByPixel } kind;
+  // kRootSlack relative to the largest magnitudes of the face's rows; not finite when the rows'
+  // crossings are not (never for finite polygons), and then the edge is tested pixel by pixel.
+  double slack;
+  enum Kind { kLower, kUpper, kHorizontal } kind;
 };
 
 class TileSweep {
@@ -193,7 +194,7 @@ class TileSweep {
   }
 
   // (The caller counts the entry in s_.live.)
-  void insert(int32_t pixel, const PixelEntry& e) {
+  [[gnu::always_inline]] void insert(int32_t pixel, const PixelEntry& e) {
     PixelList& list = s_.pixels[pixel];
     if (!list.touched) {
       list.touched = 1;
@@ -437,6 +438,27 @@ class TileSweep {
     list.lastScalar = lastScalar;
   }
 
+  // Depth and scalar of the pixels [lo, hi] of a row and their insertion. interpolate(i, a, b)
+  // gives a and b (FaceRaster) at pixel i.
+  template <class Interpolate>
+  void insertSpan(const FaceRaster& r, int32_t item, int32_t rowBase, int lo, int hi,
+                  bool perspective, const Interpolate& interpolate) {
+    for (int i = lo; i <= hi; ++i) {
+      float depth = 0.f, scalar = 0.f;
+      interpolate(i, depth, scalar);
+      if (perspective) {
+        depth = 1.0f / depth;
+        scalar = scalar * depth;
+      }
+      // Clamped to the face's ranges; NaN (a = 0 on a degenerate face) becomes the minimum.
+      depth = depth > r.depthMin ? depth : r.depthMin;
+      depth = depth < r.depthMax ? depth : r.depthMax;
+      scalar = scalar > r.scalarMin ? scalar : r.scalarMin;
+      scalar = scalar < r.scalarMax ? scalar : r.scalarMax;
+      insert(rowBase + i, PixelEntry{depth, scalar, item});
+    }
+  }
+
   void rasterize(int32_t item, int32_t face) {
     const FaceRaster& r = setup_.rasters[face];
     const ScreenRect& rect = setup_.rects[face];
@@ -492,63 +514,83 @@ class TileSweep {
     const int w = tile_.width();
     const float anchorX = anchorOf(rect.x0, rect.x1);
     const float anchorY = anchorOf(rect.y0, rect.y1);
-    // One slack per edge, for its farthest row from its start: a wider zone of exact decisions
-    // than each row's own would be, so every decision stays exact.
+    // Edges sorted by what they do to a row: a horizontal edge keeps the rows on one side of it
+    // (decided once here), a lower edge bounds each row's span from the left, an upper edge from
+    // the right, and an edge whose crossings are not finite pixel by pixel. A row's span is the
+    // intersection of every edge's inside, so the order in which the edges cut it is free.
+    int rowBegin = j0, rowEnd = j1;
+    const Edge* lowerEdges[4];
+    const Edge* upperEdges[4];
+    const Edge* pixelEdges[4];
+    int lowerCount = 0, upperCount = 0, pixelCount = 0;
     for (int k = 0; k < count; ++k) {
       Edge& e = edges[k];
-      if (e.kind == Edge::kHorizontal) continue;
+      if (e.kind == Edge::kHorizontal) {
+        // Rows at or below the edge (cy >= ay) see it with the sign of its direction, rows above
+        // with the other; a zero-length edge has neither and covers nothing.
+        const int sx = e.bx > e.ax ? 1 : (e.bx < e.ax ? -1 : 0);
+        if (sx == 0) return;
+        const int firstAtOrBelow = static_cast<int>(std::clamp(
+            firstCentreAtOrAfter(e.ay), static_cast<double>(j0), static_cast<double>(j1)));
+        if (sx == o) {
+          rowBegin = std::max(rowBegin, firstAtOrBelow);
+        } else {
+          rowEnd = std::min(rowEnd, firstAtOrBelow);
+        }
+        continue;
+      }
+      // One slack per edge, for its farthest row from its start: a wider zone of exact decisions
+      // than each row's own would be, so every decision stays exact.
       const double rowsReach = std::max(std::fabs(j0 + 0.5 - e.ay), std::fabs(j1 - 0.5 - e.ay));
       e.slack = kRootSlack * (1.0 + std::fabs(e.ax) + rowsReach * std::fabs(e.slope));
-      if (!std::isfinite(e.slack)) e.kind = Edge::kPixelByPixel;
+      if (!std::isfinite(e.slack)) {
+        pixelEdges[pixelCount++] = &e;
+      } else if (e.kind == Edge::kLower) {
+        lowerEdges[lowerCount++] = &e;
+      } else {
+        upperEdges[upperCount++] = &e;
+      }
     }
 
-    for (int j = j0; j < j1; ++j) {
+    for (int j = rowBegin; j < rowEnd; ++j) {
       const double cy = j + 0.5;
       int lo = c0, hi = c1;
-      for (int k = 0; k < count && lo <= hi; ++k) {
-        const Edge& e = edges[k];
-        auto inside = [&](int i) { return insideEdge(e.ax, e.ay, e.bx, e.by, i + 0.5, cy, o); };
-        if (e.kind == Edge::kHorizontal) {
-          const int sx = e.bx > e.ax ? 1 : (e.bx < e.ax ? -1 : 0);
-          const int s = cy == e.ay ? sx : (cy > e.ay ? sx : -sx);
-          if (s != o) hi = lo - 1;
-          continue;
-        }
-        if (e.kind == Edge::kPixelByPixel) {
-          while (lo <= hi && !inside(lo)) ++lo;
-          while (hi >= lo && !inside(hi)) --hi;
-          continue;
-        }
+      for (int k = 0; k < lowerCount && lo <= hi; ++k) {
+        // Inside from the first centre at or after the root.
+        const Edge& e = *lowerEdges[k];
         const double root = e.ax + (cy - e.ay) * e.slope;
-        const double slack = e.slack;
-        if (e.kind == Edge::kLower) {
-          // Inside from the first centre at or after the root.
-          if (lo + 0.5 > root + slack) continue;
-          if (hi + 0.5 < root - slack) {
-            hi = lo - 1;
-            continue;
-          }
-          int first = static_cast<int>(firstCentreAtOrAfter(std::clamp(root, lo - 1.0, hi + 2.0)));
-          if (first + 0.5 - root <= slack || root - (first - 0.5) <= slack) {
-            while (first > lo && inside(first - 1)) --first;
-            while (first <= hi && !inside(first)) ++first;
-          }
-          lo = std::max(lo, first);
-        } else {
-          // Inside up to the last centre strictly before the root.
-          if (hi + 0.5 < root - slack) continue;
-          if (lo + 0.5 > root + slack) {
-            hi = lo - 1;
-            continue;
-          }
-          int last =
-              static_cast<int>(firstCentreAtOrAfter(std::clamp(root, lo - 1.0, hi + 2.0))) - 1;
-          if (last + 1.5 - root <= slack || root - (last + 0.5) <= slack) {
-            while (last < hi && inside(last + 1)) ++last;
-            while (last >= lo && !inside(last)) --last;
-          }
-          hi = std::min(hi, last);
+        if (lo + 0.5 > root + e.slack) continue;
+        if (hi + 0.5 < root - e.slack) {
+          lo = hi + 1;
+          break;
         }
+        int first = static_cast<int>(firstCentreAtOrAfter(std::clamp(root, lo - 1.0, hi + 2.0)));
+        if (first + 0.5 - root <= e.slack || root - (first - 0.5) <= e.slack) {
+          while (first > lo && insideEdge(e.ax, e.ay, e.bx, e.by, first - 0.5, cy, o)) --first;
+          while (first <= hi && !insideEdge(e.ax, e.ay, e.bx, e.by, first + 0.5, cy, o)) ++first;
+        }
+        lo = std::max(lo, first);
+      }
+      for (int k = 0; k < upperCount && lo <= hi; ++k) {
+        // Inside up to the last centre strictly before the root.
+        const Edge& e = *upperEdges[k];
+        const double root = e.ax + (cy - e.ay) * e.slope;
+        if (hi + 0.5 < root - e.slack) continue;
+        if (lo + 0.5 > root + e.slack) {
+          hi = lo - 1;
+          break;
+        }
+        int last = static_cast<int>(firstCentreAtOrAfter(std::clamp(root, lo - 1.0, hi + 2.0))) - 1;
+        if (last + 1.5 - root <= e.slack || root - (last + 0.5) <= e.slack) {
+          while (last < hi && insideEdge(e.ax, e.ay, e.bx, e.by, last + 1.5, cy, o)) ++last;
+          while (last >= lo && !insideEdge(e.ax, e.ay, e.bx, e.by, last + 0.5, cy, o)) --last;
+        }
+        hi = std::min(hi, last);
+      }
+      for (int k = 0; k < pixelCount; ++k) {
+        const Edge& e = *pixelEdges[k];
+        while (lo <= hi && !insideEdge(e.ax, e.ay, e.bx, e.by, lo + 0.5, cy, o)) ++lo;
+        while (hi >= lo && !insideEdge(e.ax, e.ay, e.bx, e.by, hi + 0.5, cy, o)) --hi;
       }
       if (lo > hi) continue;
 
@@ -558,35 +600,28 @@ class TileSweep {
       const int32_t rowBase = (j - tile_.y0) * w - tile_.x0;
       counters_.intersections += hi - lo + 1;
       s_.live += static_cast<std::size_t>(hi - lo + 1);
-      for (int i = lo; i <= hi; ++i) {
-        const float dx = (static_cast<float>(i) + 0.5f) - anchorX;
-        float a = rowA + r.ax * dx;
-        float b = rowB + r.bx * dx;
-        if (r.edgeOn) {
-          double chordA = 0, chordB = 0;
-          if (edgeOnChordMiddle(px, py, pa, pb, count, i + 0.5, cy, chordA, chordB)) {
-            a = static_cast<float>(chordA);
-            b = static_cast<float>(chordB);
-          } else {
-            a = b = 0.f;
-            for (int k = 0; k < count; ++k) {
-              a += pa[k] / static_cast<float>(count);
-              b += pb[k] / static_cast<float>(count);
-            }
+      if (!r.edgeOn) {
+        insertSpan(r, item, rowBase, lo, hi, perspective, [&](int i, float& a, float& b) {
+          const float dx = (static_cast<float>(i) + 0.5f) - anchorX;
+          a = rowA + r.ax * dx;
+          b = rowB + r.bx * dx;
+        });
+        continue;
+      }
+      // Edge-on: each pixel takes the middle of its ray's chord through the face.
+      insertSpan(r, item, rowBase, lo, hi, perspective, [&](int i, float& a, float& b) {
+        double chordA = 0, chordB = 0;
+        if (edgeOnChordMiddle(px, py, pa, pb, count, i + 0.5, cy, chordA, chordB)) {
+          a = static_cast<float>(chordA);
+          b = static_cast<float>(chordB);
+        } else {
+          a = b = 0.f;
+          for (int v = 0; v < count; ++v) {
+            a += pa[v] / static_cast<float>(count);
+            b += pb[v] / static_cast<float>(count);
           }
         }
-        float depth = a, scalar = b;
-        if (perspective) {
-          depth = 1.0f / a;
-          scalar = b * depth;
-        }
-        // Clamped to the face's ranges; NaN (a = 0 on a degenerate face) becomes the minimum.
-        depth = depth > r.depthMin ? depth : r.depthMin;
-        depth = depth < r.depthMax ? depth : r.depthMax;
-        scalar = scalar > r.scalarMin ? scalar : r.scalarMin;
-        scalar = scalar < r.scalarMax ? scalar : r.scalarMax;
-        insert(rowBase + i, PixelEntry{depth, scalar, item});
-      }
+      });
     }
   }
 
