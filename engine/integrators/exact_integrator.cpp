@@ -104,6 +104,18 @@ struct SampleLanes {
   Lanes t_;
 };
 
+// ExactPieceRule's colors from a thin piece's alpha and 1 - Psi: Psi - zeta = max(0, alpha -
+// (1 - Psi)) weighs the back color, 1 - Psi the front one.
+inline __attribute__((always_inline)) void thinColors(const SampleLanes& front,
+                                                      const SampleLanes& back, Lanes alpha,
+                                                      Lanes oneMinusPsi, Lanes (&rgb)[3]) {
+  const Lanes d = alpha - oneMinusPsi;
+  const Lanes psiMinusZeta = selectLanes(splat(0.0) < d, d, splat(0.0));  // std::max(0, d)
+  for (int channel = 0; channel < 3; ++channel) {
+    rgb[channel] = front.channel(channel) * oneMinusPsi + back.channel(channel) * psiMinusZeta;
+  }
+}
+
 // Four lanes' results, rounded to float (as glm::vec4's conversion rounds each), written as four
 // RGBA values: a 4 x 4 transposition in registers instead of sixteen scalar stores.
 using FloatLanes = float __attribute__((vector_size(16)));
@@ -188,6 +200,15 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
     const LaneMask thin = onePiece & finiteLanes(sf) & finiteLanes(sb) & (length > splat(0.0)) &
                           (a >= splat(0.0)) & (b >= splat(0.0)) & (total > splat(0.0)) &
                           (total < splat(kMediumSeriesDepth));
+    // Every lane thin and below kLowSeriesDepth (most groups): one series, one store.
+    if (allLanes(thin & (total < splat(kLowSeriesDepth)))) {
+      const Lanes alpha = alphaSeries(total, madd, kLowSeries);
+      const Lanes oneMinusPsi = oneMinusPsiSeries(total, 0.5 * (b - a), madd, kLowSeries);
+      Lanes rgb[3];
+      thinColors(front, back, alpha, oneMinusPsi, rgb);
+      storeTransposed(rgb[0], rgb[1], rgb[2], alpha, results + i);
+      continue;
+    }
     if (anyLane(thin)) {
       // Lanes that are not thin get harmless arguments; their results are not used.
       const Lanes t = selectLanes(thin, total, splat(0.5 * kLowSeriesDepth));
@@ -212,12 +233,8 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
               selectLanes(isMedium, oneMinusPsiSeries(t, c, madd, kMediumSeries), oneMinusPsi);
         }
       }
-      const Lanes d = alpha - oneMinusPsi;
-      const Lanes psiMinusZeta = selectLanes(splat(0.0) < d, d, splat(0.0));  // std::max(0, d)
       Lanes rgb[3];
-      for (int channel = 0; channel < 3; ++channel) {
-        rgb[channel] = front.channel(channel) * oneMinusPsi + back.channel(channel) * psiMinusZeta;
-      }
+      thinColors(front, back, alpha, oneMinusPsi, rgb);
       if (allLanes(thin)) {
         storeTransposed(rgb[0], rgb[1], rgb[2], alpha, results + i);
         continue;
