@@ -46,6 +46,15 @@ constexpr std::size_t kGuardEntriesPerPixel = 16;
 // in L1 with their results.
 constexpr std::size_t kBatchSegments = 512;
 
+// The first pixel centre at or after x, for x in [-0.5, 2^30) (a row edge's root past the early
+// outs, which put it at least half a pixel minus the slack right of 0): floor(x + 0.5) by
+// truncation, one conversion instead of firstCentreAtOrAfter's exact rounding. It is one off only
+// when x + 0.5 rounds to an integer, x then lying within rounding of the centre it reports or of
+// the one before, so the rasterizer's slack test hands the row edge to the exact predicate.
+inline int centreNear(double x) {
+  return static_cast<int>(x + 0.5);
+}
+
 struct Edge {
   double ax, ay, bx, by;
   double slope;  // (bx - ax) / (by - ay), unused for horizontal edges
@@ -564,7 +573,7 @@ class TileSweep {
           lo = hi + 1;
           break;
         }
-        int first = static_cast<int>(firstCentreAtOrAfter(std::clamp(root, lo - 1.0, hi + 2.0)));
+        int first = centreNear(std::clamp(root, lo - 1.0, hi + 2.0));
         if (first + 0.5 - root <= e.slack || root - (first - 0.5) <= e.slack) {
           while (first > lo && insideEdge(e.ax, e.ay, e.bx, e.by, first - 0.5, cy, o)) --first;
           while (first <= hi && !insideEdge(e.ax, e.ay, e.bx, e.by, first + 0.5, cy, o)) ++first;
@@ -580,7 +589,7 @@ class TileSweep {
           hi = lo - 1;
           break;
         }
-        int last = static_cast<int>(firstCentreAtOrAfter(std::clamp(root, lo - 1.0, hi + 2.0))) - 1;
+        int last = centreNear(std::clamp(root, lo - 1.0, hi + 2.0)) - 1;
         if (last + 1.5 - root <= e.slack || root - (last + 0.5) <= e.slack) {
           while (last < hi && insideEdge(e.ax, e.ay, e.bx, e.by, last + 1.5, cy, o)) ++last;
           while (last >= lo && !insideEdge(e.ax, e.ay, e.bx, e.by, last + 0.5, cy, o)) --last;
