@@ -61,6 +61,9 @@ struct Edge {
   // kRootSlack relative to the largest magnitudes of the face's rows; not finite when the rows'
   // crossings are not (never for finite polygons), and then the edge is tested pixel by pixel.
   double slack;
+  // 0.5 - slack: a root farther than this from its nearest pixel index lies within the slack of a
+  // centre (k + 0.5), where the exact predicate decides.
+  double exactBeyond;
   enum Kind { kLower, kUpper, kHorizontal } kind;
 };
 
@@ -552,6 +555,7 @@ class TileSweep {
       // than each row's own would be, so every decision stays exact.
       const double rowsReach = std::max(std::fabs(j0 + 0.5 - e.ay), std::fabs(j1 - 0.5 - e.ay));
       e.slack = kRootSlack * (1.0 + std::fabs(e.ax) + rowsReach * std::fabs(e.slope));
+      e.exactBeyond = 0.5 - e.slack;
       if (!std::isfinite(e.slack)) {
         pixelEdges[pixelCount++] = &e;
       } else if (e.kind == Edge::kLower) {
@@ -574,7 +578,8 @@ class TileSweep {
           break;
         }
         int first = centreNear(std::clamp(root, lo - 1.0, hi + 2.0));
-        if (first + 0.5 - root <= e.slack || root - (first - 0.5) <= e.slack) {
+        // Within the slack of the centre first or of the one before: decided exactly.
+        if (std::fabs(root - first) >= e.exactBeyond) {
           while (first > lo && insideEdge(e.ax, e.ay, e.bx, e.by, first - 0.5, cy, o)) --first;
           while (first <= hi && !insideEdge(e.ax, e.ay, e.bx, e.by, first + 0.5, cy, o)) ++first;
         }
@@ -590,7 +595,7 @@ class TileSweep {
           break;
         }
         int last = centreNear(std::clamp(root, lo - 1.0, hi + 2.0)) - 1;
-        if (last + 1.5 - root <= e.slack || root - (last + 0.5) <= e.slack) {
+        if (std::fabs(root - (last + 1)) >= e.exactBeyond) {
           while (last < hi && insideEdge(e.ax, e.ay, e.bx, e.by, last + 1.5, cy, o)) ++last;
           while (last >= lo && !insideEdge(e.ax, e.ay, e.bx, e.by, last + 0.5, cy, o)) --last;
         }
