@@ -134,11 +134,14 @@ void centreRange(double minX, double maxX, int size, float& lo, float& hi) {
 
 constexpr ScreenRect kEmptyRect{0.f, 0.f, 0.f, 0.f};
 
+// An aggregate without default member initializers: `Polygon3 p{}` is empty (count 0), while
+// the per-face path fills its three points into a `Polygon3 p;` without zeroing 200 bytes first
+// (only the first `count` points are ever read).
 struct Polygon3 {
-  int count = 0;
-  std::array<glm::dvec3, 4> world{};
-  std::array<double, 4> scalar{};
-  std::array<double, 4> x{}, y{}, depth{};
+  int count;
+  std::array<glm::dvec3, 4> world;
+  std::array<double, 4> scalar;
+  std::array<double, 4> x, y, depth;
 };
 
 class Setup {
@@ -299,7 +302,7 @@ class Setup {
   // Sutherland-Hodgman against depth >= near, keeping the cyclic order.
   void setupClippedFace(std::size_t f) {
     const TriFace& tri = in_.topology.faces[f];
-    Polygon3 poly;
+    Polygon3 poly{};
     for (int k = 0; k < 3; ++k) {
       const int32_t a = tri[k], b = tri[(k + 1) % 3];
       const bool aIn = depth_[a] >= near_, bIn = depth_[b] >= near_;
@@ -310,7 +313,7 @@ class Setup {
       if (aIn != bIn) addCrossing(poly, a, b);
     }
     dropClosingDuplicate(poly);
-    Polygon3 plane;
+    Polygon3 plane{};
     plane.count = 3;
     for (int k = 0; k < 3; ++k) {
       plane.world[k] = glm::dvec3(in_.mesh.positions[tri[k]]);
@@ -341,7 +344,7 @@ class Setup {
         }
       }
       if (nb == 0 || nfr == 0) continue;
-      Polygon3 poly;
+      Polygon3 poly{};
       if (nb == 2) {
         addCrossing(poly, behind[0], front[0]);
         addCrossing(poly, behind[0], front[1]);
@@ -355,7 +358,7 @@ class Setup {
       dropClosingDuplicate(poly);
       if (poly.count < 3) continue;
       // The plane of the cross-section is the near plane: use its largest-area corner triangle.
-      Polygon3 plane;
+      Polygon3 plane{};
       plane.count = 3;
       double best = -1;
       for (int skip = 0; skip < poly.count; ++skip) {
