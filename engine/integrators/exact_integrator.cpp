@@ -2,6 +2,7 @@
 // or returns one across that boundary (every vector function is always inlined).
 #pragma GCC diagnostic ignored "-Wpsabi"
 
+#include <immintrin.h>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -27,13 +28,26 @@ inline __attribute__((always_inline)) Lanes splat(double v) {
   return Lanes{v, v, v, v};
 }
 
-inline __attribute__((always_inline)) bool anyLane(LaneMask m) {
-  return (m[0] | m[1] | m[2] | m[3]) != 0;
-}
+// Whether any or every lane of a mask is set: lane by lane in the baseline kernel, one movemask
+// in the AVX2 kernel (the lane-by-lane form becomes four extractions there). The AVX2 ones are
+// inlined once the kernel's always-inline templates are inlined into integrateAvx2.
+struct LaneByLaneMasks {
+  static __attribute__((always_inline)) bool any(LaneMask m) {
+    return (m[0] | m[1] | m[2] | m[3]) != 0;
+  }
+  static __attribute__((always_inline)) bool all(LaneMask m) {
+    return (m[0] & m[1] & m[2] & m[3]) != 0;
+  }
+};
 
-inline __attribute__((always_inline)) bool allLanes(LaneMask m) {
-  return (m[0] & m[1] & m[2] & m[3]) != 0;
-}
+struct Avx2Masks {
+  static __attribute__((target("avx2"))) bool any(const LaneMask& m) {
+    return _mm256_movemask_pd(reinterpret_cast<__m256d>(m)) != 0;
+  }
+  static __attribute__((target("avx2"))) bool all(const LaneMask& m) {
+    return _mm256_movemask_pd(reinterpret_cast<__m256d>(m)) == 0xf;
+  }
+};
 
 // Whether a lane's value is finite (x - x is 0 only then), as a lane mask.
 inline __attribute__((always_inline)) LaneMask finiteLanes(Lanes x) {
@@ -65,9 +79,10 @@ inline __attribute__((always_inline)) PieceLanes broadcastPiece(const TfPieces::
   return p;
 }
 
+template <class Masks>
 inline __attribute__((always_inline)) PieceLanes pieceLanes(const TfPieces::SampleTable& table,
                                                             const LaneMask& upper) {
-  if (allLanes(upper == LaneMask{upper[0], upper[0], upper[0], upper[0]})) {
+  if (Masks::all(upper == LaneMask{upper[0], upper[0], upper[0], upper[0]})) {
     return broadcastPiece(table, static_cast<std::size_t>(upper[0]));
   }
   PieceLanes p;
@@ -143,7 +158,7 @@ inline __attribute__((always_inline)) void storeTransposed(Lanes r, Lanes g, Lan
 // piece, psiTerms' thin series and ExactPieceRule's combination, operation for operation, so
 // every lane has the bits integrate() gives. Other segments (breakpoints inside, thick pieces,
 // zero or negative lengths, non-finite scalars) and the last n % 4 go through integrateSplit.
-template <class Madd>
+template <class Masks, class Madd>
 inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
                                                           std::span<const SegmentRequest> requests,
                                                           glm::vec4* results, Madd madd) {
@@ -166,7 +181,7 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
     LaneMask onePiece;
     PieceLanes frontPieces, otherBackPieces;
     const PieceLanes* backPieces = &frontPieces;
-    if (allLanes((pieceLower < sf) & (sf < pieceUpper) & (pieceLower < sb) & (sb < pieceUpper))) {
+    if (Masks::all((pieceLower < sf) & (sf < pieceUpper) & (pieceLower < sb) & (sb < pieceUpper))) {
       onePiece = ~LaneMask{};
       frontPieces = broadcastPiece(table, static_cast<std::size_t>(piece));
     } else {
@@ -183,9 +198,9 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
       onePiece = ((sf < sb) & (frontAtOrBelow == backBelow)) |
                  ((sb < sf) & (frontBelow == backAtOrBelow)) | (sf == sb);
       // Both ends in one piece (the common case): the same coefficients, gathered once.
-      frontPieces = pieceLanes(table, frontAtOrBelow);
-      if (!allLanes(frontAtOrBelow == backAtOrBelow)) {
-        otherBackPieces = pieceLanes(table, backAtOrBelow);
+      frontPieces = pieceLanes<Masks>(table, frontAtOrBelow);
+      if (!Masks::all(frontAtOrBelow == backAtOrBelow)) {
+        otherBackPieces = pieceLanes<Masks>(table, backAtOrBelow);
         backPieces = &otherBackPieces;
       }
       piece = static_cast<int>(frontBelow[0]);
@@ -201,7 +216,7 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
                           (a >= splat(0.0)) & (b >= splat(0.0)) & (total > splat(0.0)) &
                           (total < splat(kMediumSeriesDepth));
     // Every lane thin and below kLowSeriesDepth (most groups): one series, one store.
-    if (allLanes(thin & (total < splat(kLowSeriesDepth)))) {
+    if (Masks::all(thin & (total < splat(kLowSeriesDepth)))) {
       const Lanes alpha = alphaSeries(total, madd, kLowSeries);
       const Lanes oneMinusPsi = oneMinusPsiSeries(total, 0.5 * (b - a), madd, kLowSeries);
       Lanes rgb[3];
@@ -209,7 +224,7 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
       storeTransposed(rgb[0], rgb[1], rgb[2], alpha, results + i);
       continue;
     }
-    if (anyLane(thin)) {
+    if (Masks::any(thin)) {
       // Lanes that are not thin get harmless arguments; their results are not used.
       const Lanes t = selectLanes(thin, total, splat(0.5 * kLowSeriesDepth));
       const Lanes c = selectLanes(thin, 0.5 * (b - a), splat(0.0));
@@ -217,17 +232,17 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
       const LaneMask isLow = t < splat(kLowSeriesDepth);
       const LaneMask isMedium = ~(t < splat(kSeriesDepth));
       Lanes alpha{}, oneMinusPsi{};
-      if (anyLane(isLow)) {
+      if (Masks::any(isLow)) {
         alpha = alphaSeries(t, madd, kLowSeries);
         oneMinusPsi = oneMinusPsiSeries(t, c, madd, kLowSeries);
       }
-      if (!allLanes(isLow)) {
-        if (anyLane(thin & ~isLow & ~isMedium)) {
+      if (!Masks::all(isLow)) {
+        if (Masks::any(thin & ~isLow & ~isMedium)) {
           const LaneMask isMiddle = ~isLow & ~isMedium;
           alpha = selectLanes(isMiddle, alphaSeries(t, madd), alpha);
           oneMinusPsi = selectLanes(isMiddle, oneMinusPsiSeries(t, c, madd), oneMinusPsi);
         }
-        if (anyLane(thin & isMedium)) {
+        if (Masks::any(thin & isMedium)) {
           alpha = selectLanes(isMedium, alphaSeries(t, madd, kMediumSeries), alpha);
           oneMinusPsi =
               selectLanes(isMedium, oneMinusPsiSeries(t, c, madd, kMediumSeries), oneMinusPsi);
@@ -235,7 +250,7 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
       }
       Lanes rgb[3];
       thinColors(front, back, alpha, oneMinusPsi, rgb);
-      if (allLanes(thin)) {
+      if (Masks::all(thin)) {
         storeTransposed(rgb[0], rgb[1], rgb[2], alpha, results + i);
         continue;
       }
@@ -246,7 +261,7 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
                       static_cast<float>(rgb[2][lane]), static_cast<float>(alpha[lane]));
       }
     }
-    if (allLanes(thin)) continue;
+    if (Masks::all(thin)) continue;
     for (std::size_t lane = 0; lane < kLanes; ++lane) {
       if (thin[lane]) continue;
       results[i + lane] = glm::vec4(integrateSplit(tf, r[lane].scalarFront, r[lane].scalarBack,
@@ -266,12 +281,12 @@ inline __attribute__((always_inline)) void integrateLanes(const TfPieces& tf,
 __attribute__((target("avx2,fma"))) void integrateAvx2(const TfPieces& tf,
                                                        std::span<const SegmentRequest> requests,
                                                        glm::vec4* results) {
-  integrateLanes(tf, requests, results, LanesFma{});
+  integrateLanes<Avx2Masks>(tf, requests, results, LanesFma{});
 }
 
 void integrateBaseline(const TfPieces& tf, std::span<const SegmentRequest> requests,
                        glm::vec4* results) {
-  integrateLanes(tf, requests, results, LanesFma{});
+  integrateLanes<LaneByLaneMasks>(tf, requests, results, LanesFma{});
 }
 
 // The reference integrator: every piece integrated in closed form (psi.cpp), ~1e-12 relative.
