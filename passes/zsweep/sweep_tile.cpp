@@ -338,7 +338,7 @@ class TileSweep {
   // pending entry (in (depth, face) order) that continues the walk. The walk state lives in locals
   // and consumed leading inline entries are only counted (head), so the list is compacted and
   // refilled from its overflow once per call rather than once per entry.
-  void advance(int32_t pixel, float finalZ) {
+  [[gnu::always_inline]] void advance(int32_t pixel, float finalZ) {
     PixelList& list = s_.pixels[pixel];
     // Nothing pending (most pixels in the final pass): the walk would change nothing.
     if (list.count == 0 && list.overflowHead < 0) return;
