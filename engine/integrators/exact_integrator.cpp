@@ -1,5 +1,6 @@
 // GCC notes that 32-byte vectors travel differently with and without AVX; here no function takes
-// or returns one across that boundary (every vector function is always inlined).
+// or returns one across that boundary (every vector function is always inlined, or takes its
+// vector by reference: Avx2Masks).
 #pragma GCC diagnostic ignored "-Wpsabi"
 
 #include <immintrin.h>
@@ -86,13 +87,11 @@ inline __attribute__((always_inline)) PieceLanes pieceLanes(const TfPieces::Samp
     return broadcastPiece(table, static_cast<std::size_t>(upper[0]));
   }
   PieceLanes p;
-  {
-    p.base = gatherLanes(table.base, upper);
-    p.inverseWidth = gatherLanes(table.inverseWidth, upper);
-    for (int c = 0; c < 4; ++c) {
-      p.low[c] = gatherLanes(table.low[c], upper);
-      p.delta[c] = gatherLanes(table.delta[c], upper);
-    }
+  p.base = gatherLanes(table.base, upper);
+  p.inverseWidth = gatherLanes(table.inverseWidth, upper);
+  for (int c = 0; c < 4; ++c) {
+    p.low[c] = gatherLanes(table.low[c], upper);
+    p.delta[c] = gatherLanes(table.delta[c], upper);
   }
   return p;
 }

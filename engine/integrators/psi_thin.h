@@ -10,14 +10,14 @@
 
 namespace vf::detail {
 
-// Below this total depth 1 - Psi is its series in T and c with kSeriesOrder moments, and alpha
-// its Taylor polynomial: no transcendental function, for the thin pieces that most segments are.
+// Below kMediumSeriesDepth 1 - Psi is its series in T and c with a few moments, and alpha its
+// Taylor polynomial: no transcendental function, for the thin pieces that most segments are.
 // Since 0 <= p <= T < 1 the moments are below T^n and the series alternates with decreasing
 // terms, and 1 - Psi >= T / 4 (T <= 1/2), so the relative error of N moments is below
 // 4 T^N / (N + 1)!: with 6 moments below kLowSeriesDepth under 5.1e-14, with 8 moments below
 // kSeriesDepth under 1.2e-13, with 14 moments below kMediumSeriesDepth under 2e-16. The thinnest
-// regime covers most pieces of fine meshes (three quarters of SPX subdivided twice, where a
-// third of the pieces lie in [1e-3, 0.02)), so four lanes rarely need two regimes.
+// regime holds nearly every piece of fine meshes (98% of SPX subdivided twice: half below 1e-3,
+// half in [1e-3, 0.02)), so four lanes rarely need two regimes.
 inline constexpr double kLowSeriesDepth = 0.02;
 inline constexpr int kLowSeriesOrder = 6;
 inline constexpr double kSeriesDepth = 0.1;
@@ -29,6 +29,7 @@ inline constexpr int kMediumSeriesOrder = 14;
 inline constexpr int kLowAlphaOrder = 7;
 inline constexpr int kAlphaOrder = 10;
 inline constexpr int kMediumAlphaOrder = 16;
+
 constexpr double factorialOf(int n) {
   double f = 1.0;
   for (int i = 2; i <= n; ++i) f *= i;

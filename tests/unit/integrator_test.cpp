@@ -412,13 +412,13 @@ TEST(IntegratorBatch, EveryKindGivesItsSegmentBySegmentResultsBitForBit) {
   // all their ends inside one piece (which the exact batch recognises without counting), and the
   // drift sometimes stops exactly on a breakpoint or jumps across one. Depths span every regime
   // of the thin series (below 0.02, below 0.1, below 0.5) and beyond.
-  std::uniform_real_distribution<double> drift(-0.004, 0.006), depthScale(-7.0, 0.3);
+  std::uniform_real_distribution<double> drift(-0.004, 0.006), lengthExponent(-7.0, 0.3);
   const std::array<double, 7> breakpoints = {0.0, 0.2, 0.3, 0.5, 0.7, 0.8, 1.0};
   for (int i = 0; i < 2000; ++i) {
     double next = std::clamp(previous + drift(rng), -0.1, 1.1);
     if (i % 41 == 0) next = breakpoints[static_cast<std::size_t>(i / 41) % breakpoints.size()];
     if (i % 67 == 0) next = scalar(rng);
-    requests.push_back({previous, next, std::pow(10.0, depthScale(rng))});
+    requests.push_back({previous, next, std::pow(10.0, lengthExponent(rng))});
     previous = next;
   }
   for (const IntegratorKind k : {IntegratorKind::Exact, IntegratorKind::Midpoint,
