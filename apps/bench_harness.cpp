@@ -289,6 +289,8 @@ Record optionsRecord(const RenderOptions& o) {
   r["tile_size"] = o.tileSizePx;
   r["threads"] = o.threads;
   r["early_compositing"] = o.earlyCompositing;
+  r["skip_transparent"] = o.skipTransparentCells;
+  r["transparent_error"] = o.transparentError;
   r["early_termination"] = o.earlyTerminationAlpha;
   r["bricks"] =
       std::to_string(o.bricksX) + "x" + std::to_string(o.bricksY) + "x" + std::to_string(o.bricksZ);

@@ -107,6 +107,8 @@ Json optionsJson(const RenderOptions& o) {
   j["tile_size"] = o.tileSizePx;
   j["threads"] = o.threads;
   j["early_compositing"] = o.earlyCompositing;
+  j["skip_transparent"] = o.skipTransparentCells;
+  j["transparent_error"] = o.transparentError;
   j["early_termination"] = o.earlyTerminationAlpha;
   j["bricks"] =
       std::to_string(o.bricksX) + "x" + std::to_string(o.bricksY) + "x" + std::to_string(o.bricksZ);
@@ -309,6 +311,8 @@ void addRenderCommand(CLI::App& root) {
       {"--threads", "threads", "Worker threads (0: all cores)"},
       {"--integrator", "integrator", "exact | partial | preintegrated | midpoint"},
       {"--early-compositing", "early_compositing", "on | off"},
+      {"--skip-transparent", "skip_transparent",
+       "on | off: ZSWEEP leaves out cells the transfer function makes transparent"},
       {"--bricks", "bricks", "Brick grid for volumes, e.g. 2x2x2"},
       {"--step", "step", "Volume sample step in voxels"},
       {"--blend", "blend", "Brick blending schedule: pipeline | tree"},

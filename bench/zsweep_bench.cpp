@@ -1,7 +1,8 @@
 // Frame time of the tile-parallel ZSWEEP (issue 4's targets), exact integrator, framed camera:
 //  - SPX (../shared/data/real/spx/spx.off, else the built-in SPX-style mesh) at 512^2 and 1024^2,
 //  - SPX subdivided twice (x64 cells) at 512^2 and 1024^2, SPX subdivided three times at 1024^2,
-// on 1 and 2 threads, tiled 16x16 (the paper's default) and untiled (1x1).
+// on 1 and 2 threads, tiled 16x16 (the paper's default) and untiled (1x1), with the loader's
+// default transfer function (every cell visible); tf:scene rows take bench/scenes/spx.json's.
 // Mesh loading, subdivision, topology, the index build and a first warm-up frame happen outside
 // the timed loop.
 // Run: build/<dir>/bench/zsweep_bench [--benchmark_filter=spx1024] [--benchmark_repetitions=5]
@@ -24,6 +25,7 @@
 #include "engine/flow_graph.h"
 #include "engine/integrator.h"
 #include "engine/renderer.h"
+#include "engine/scene.h"
 
 namespace vf {
 namespace {
@@ -45,9 +47,18 @@ class Datasets {
   std::map<int, SceneData> data_;
 };
 
+// The transfer function of bench/scenes/spx.json (the loader's default otherwise): opacity zero
+// at SPX's lowest scalar, where a third of its cells lie, which ZSWEEP then leaves out.
+TransferFunction sceneTransferFunction() {
+  const Scene scene =
+      parseSceneFile(std::filesystem::path(VF_SOURCE_DIR) / "bench" / "scenes" / "spx.json");
+  return *scene.transferFunction;
+}
+
 void frameBenchmark(benchmark::State& state, Datasets& datasets, int levels, int sizePx,
-                    int threads, int tiles, IndexKind index) {
-  const SceneData& data = datasets.get(levels);
+                    int threads, int tiles, IndexKind index, bool sceneTf) {
+  SceneData data = datasets.get(levels);
+  if (sceneTf) data.transferFunction = sceneTransferFunction();
   const ThreadLimit limit(threads);
   RenderOptions options;
   options.tilesX = options.tilesY = tiles;
@@ -81,6 +92,8 @@ void frameBenchmark(benchmark::State& state, Datasets& datasets, int levels, int
   state.counters["faces_projected"] = static_cast<double>(total.counts["faces_projected"]) / n;
   state.counters["peak_entries"] = static_cast<double>(total.counts["peak_pixel_entries"]);
   state.counters["index_build_s"] = setup.seconds["index_build"];
+  state.counters["cells_left_out"] =
+      static_cast<double>(setup.counts["cells_left_out_transparent"]);
   state.counters["imbalance"] = total.loadImbalance();
 }
 
@@ -121,6 +134,7 @@ int main(int argc, char** argv) {
     const char* name;
     int levels, size, threads, tiles;
     vf::IndexKind index;
+    bool sceneTf = false;
   };
   const Point points[] = {
       {"spx512/threads:2/tiles:16", 0, 512, 2, 16, vf::IndexKind::Octree},
@@ -137,12 +151,14 @@ int main(int argc, char** argv) {
       {"spx2_1024/threads:1/tiles:1", 2, 1024, 1, 1, vf::IndexKind::Octree},
       {"spx2_1024/threads:1/tiles:32", 2, 1024, 1, 32, vf::IndexKind::Octree},
       {"spx3_1024/threads:2/tiles:16", 3, 1024, 2, 16, vf::IndexKind::Octree},
+      {"spx1024/threads:2/tiles:16/tf:scene", 0, 1024, 2, 16, vf::IndexKind::Octree, true},
+      {"spx2_1024/threads:2/tiles:16/tf:scene", 2, 1024, 2, 16, vf::IndexKind::Octree, true},
   };
   for (const Point& p : points) {
     benchmark::RegisterBenchmark(p.name,
                                  [&datasets, p](benchmark::State& state) {
                                    vf::frameBenchmark(state, datasets, p.levels, p.size, p.threads,
-                                                      p.tiles, p.index);
+                                                      p.tiles, p.index, p.sceneTf);
                                  })
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime()

@@ -29,6 +29,12 @@ class Integrator {
   // results[i] = glm::vec4(integrate(requests[i])) for every i, bit for bit. The kinds override it
   // to spare a virtual call per segment and let the CPU overlap independent segments.
   virtual void integrateBatch(std::span<const SegmentRequest> requests, glm::vec4* results) const;
+  // A bound B such that every segment whose two end scalars lie in [scalarLo, scalarHi] gives,
+  // over a length L, no channel above B L and absorbs no more than B L of any channel of the
+  // light from behind it; B = 0 means exact zeros; infinity when the range is not finite. A
+  // renderer may leave out cells whose scalars lie in such a range: over the length a ray spends
+  // in them, its pixel moves by at most 2 B L in any channel.
+  virtual double contributionBound(double scalarLo, double scalarHi) const = 0;
 };
 
 // The one factory for integrators (exact, partial, preintegrated, midpoint).

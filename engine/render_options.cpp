@@ -114,6 +114,13 @@ void setRenderOption(RenderOptions& o, std::string_view key, std::string_view va
     o.threads = static_cast<int>(parseInt(value, where, key, 0, 1024));
   } else if (key == "early_compositing") {
     o.earlyCompositing = parseBool(value, where, key);
+  } else if (key == "skip_transparent") {
+    o.skipTransparentCells = parseBool(value, where, key);
+  } else if (key == "transparent_error") {
+    o.transparentError = parseDouble(value, where, key);
+    if (!(o.transparentError >= 0.0 && o.transparentError <= 1e-2)) {
+      bad(where, key, "must be in [0, 0.01]");
+    }
   } else if (key == "early_termination") {
     o.earlyTerminationAlpha = parseDouble(value, where, key);
     if (!(o.earlyTerminationAlpha > 0.0 && o.earlyTerminationAlpha <= 1.0)) {

@@ -34,6 +34,10 @@ struct RenderOptions {
   int tileSizePx = 0;  // when > 0, overrides the grid: square tiles of this size
   int threads = 0;     // 0: all cores
   bool earlyCompositing = true;
+  // ZSWEEP leaves out the cells whose light moves no pixel channel by more than
+  // transparentError in all (0: only cells of exactly zero extinction, which move no bit).
+  bool skipTransparentCells = true;
+  double transparentError = 1e-6;
   double earlyTerminationAlpha = 1.0;  // raycast stops a ray at this accumulated alpha
   int bricksX = 2, bricksY = 2, bricksZ = 2;
   double stepVoxels = 1.0;  // volume sample step in voxels
@@ -44,9 +48,9 @@ struct RenderOptions {
 
 // Set one option from its textual key and value (scene "render" keys and CLI flags share these
 // names: method, index, integrator, tiles "16x16", tile_size, threads, early_compositing,
-// early_termination, bricks "2x2x2", step, blend, bvh_quality, octree_leaf_capacity,
-// octree_max_depth, partial_table_size, preintegrated_table_size, brick_halo, max_memory "2G").
-// Throws DataError "<where>: key '<key>': ..." for an unknown key or a bad value.
+// skip_transparent, transparent_error, early_termination, bricks "2x2x2", step, blend, bvh_quality,
+// octree_leaf_capacity, octree_max_depth, partial_table_size, preintegrated_table_size, brick_halo,
+// max_memory "2G"). Throws DataError "<where>: key '<key>': ..." for an unknown key or a bad value.
 void setRenderOption(RenderOptions& options, std::string_view key, std::string_view value,
                      const std::string& where);
 

@@ -300,6 +300,9 @@ class ExactIntegrator final : public Integrator {
   void integrateBatch(std::span<const SegmentRequest> requests, glm::vec4* results) const override {
     (avx2Fma_ ? integrateAvx2 : integrateBaseline)(pieces_, requests, results);
   }
+  double contributionBound(double lo, double hi) const override {
+    return pieces_.contributionBound(lo, hi);
+  }
 
  private:
   TfPieces pieces_;
@@ -316,6 +319,9 @@ class MidpointIntegrator final : public Integrator {
   }
   void integrateBatch(std::span<const SegmentRequest> requests, glm::vec4* results) const override {
     integrateSplitBatch(pieces_, requests, results, MidpointPieceRule{});
+  }
+  double contributionBound(double lo, double hi) const override {
+    return pieces_.contributionBound(lo, hi);
   }
 
  private:

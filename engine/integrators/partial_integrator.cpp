@@ -79,6 +79,9 @@ class PartialIntegrator final : public Integrator {
   void integrateBatch(std::span<const SegmentRequest> requests, glm::vec4* results) const override {
     integrateSplitBatch(pieces_, requests, results, PartialPieceRule{&table_});
   }
+  double contributionBound(double lo, double hi) const override {
+    return pieces_.contributionBound(lo, hi);
+  }
 
  private:
   TfPieces pieces_;

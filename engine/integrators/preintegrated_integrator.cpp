@@ -79,6 +79,17 @@ class PreintegratedIntegrator final : public Integrator {
   void integrateBatch(std::span<const SegmentRequest> requests, glm::vec4* results) const override {
     integrateEach(*this, requests, results);
   }
+  // A lookup blends the entries of the two scalar nodes around each end (and of the two lengths
+  // around its length, which keeps the bound linear in the length), so the range is widened to
+  // those nodes, and one more step each way against rounding of the node positions.
+  double contributionBound(double lo, double hi) const override {
+    if (table_.empty() || !(std::isfinite(lo) && std::isfinite(hi) && lo <= hi)) {
+      return pieces_.contributionBound(lo, hi);
+    }
+    const double nodeLo = s0_ + (std::floor((lo - s0_) / scalarStep_) - 1.0) * scalarStep_;
+    const double nodeHi = s0_ + (std::floor((hi - s0_) / scalarStep_) + 2.0) * scalarStep_;
+    return pieces_.contributionBound(nodeLo, nodeHi);
+  }
 
  private:
   // A part that lies wholly on one side of s0, wholly on one side of s1.

@@ -1,6 +1,7 @@
 #include "engine/integrators/tf_pieces.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace vf::detail {
@@ -10,6 +11,8 @@ TfPieces::TfPieces(const TransferFunction& tf) : scalars_(tf.breakpoints()) {
   for (double s : scalars_) {
     samples_.push_back({tf.color(s), tf.extinction(s)});
     maxTau_ = std::max(maxTau_, samples_.back().tau);
+    for (int c = 0; c < 3; ++c)
+      maxColor_ = std::max(maxColor_, std::fabs(samples_.back().color[c]));
   }
   if (scalars_.empty()) {
     // A default-constructed transfer function has no nodes: everything is transparent.

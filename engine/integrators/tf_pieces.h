@@ -2,7 +2,10 @@
 // The transfer function as the integrators see it: color and extinction at every breakpoint,
 // linear between breakpoints, constant outside them, and the splitting of a segment at the
 // breakpoints it crosses (DESIGN.md "Optical model").
+#include <algorithm>
 #include <array>
+#include <cmath>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -77,6 +80,21 @@ class TfPieces {
     return r;
   }
   TfSample sample(double s) const { return sample(s, countAtOrBelow(s)); }
+  // Integrator::contributionBound of the piece rules: the largest extinction over [lo, hi] (at
+  // the ends or a breakpoint between: it is linear in between) times max(1, the largest color
+  // channel anywhere). Every rule gives alpha <= 1 - exp(-tau_max L) <= tau_max L and color <=
+  // max color * alpha, and the light behind is at most the largest color; zero extinction gives
+  // exact zeros (alpha and the color weights are products with the optical depths).
+  double contributionBound(double lo, double hi) const {
+    if (!(std::isfinite(lo) && std::isfinite(hi) && lo <= hi)) {
+      return std::numeric_limits<double>::infinity();
+    }
+    double tau = std::max(sample(lo).tau, sample(hi).tau);
+    for (int i = 0; i < count(); ++i) {
+      if (scalars_[i] > lo && scalars_[i] < hi) tau = std::max(tau, samples_[i].tau);
+    }
+    return tau * maxColor_;
+  }
   // The pieces as tables, which sample() and the batch code's lanes read alike (same operands, same
   // bits): for upper in [0, count()], the sample is
   // low + ((s - base) * inverseWidth) * delta, channel by channel, for any finite s (outside the
@@ -101,6 +119,7 @@ class TfPieces {
   std::array<double, kPaddedCount> padded_{};
   std::vector<TfSample> samples_;
   double maxTau_ = 0.0;
+  double maxColor_ = 1.0;  // max(1, largest |color channel|)
   SampleTable table_;
 };
 

@@ -2,7 +2,7 @@
 // screen polygon, exact orientation, pixel bounds and perspective-correct depth and scalar
 // interpolation. Faces crossing the near plane are clipped to it, and each cell cut by the near
 // plane gets its cross-section as a pseudo-face, so that rays starting inside the mesh know their
-// first cell.
+// first cell. Faces and cross-sections of cells left out of the walk (walk_cells.cpp) are culled.
 #include <algorithm>
 #include <cmath>
 
@@ -241,7 +241,7 @@ class Setup {
     }
     out_.sweepKey[f] = key;
     out_.rects[f] = kEmptyRect;
-    if (behind == 3) return true;
+    if (behind == 3 || in_.walk.faceCells[f][0] < 0) return true;
     if (behind > 0) return false;
     Polygon3 poly;
     poly.count = 3;
@@ -333,6 +333,7 @@ class Setup {
   void setupPseudoFaces() {
     const auto& tets = in_.mesh.tets;
     for (std::size_t c = 0; c < tets.size(); ++c) {
+      if (in_.walk.cellLeftOut(c)) continue;
       const Tet& t = tets[c];
       std::array<int32_t, 4> behind{}, front{};
       int nb = 0, nfr = 0;

@@ -104,7 +104,7 @@ class TileSweep {
           __builtin_prefetch(&setup_.rects[ahead]);
           if (static_cast<std::size_t>(ahead) < setup_.faceCount) {
             __builtin_prefetch(&ctx_.topology.faces[ahead]);
-            __builtin_prefetch(&ctx_.topology.faceCells[ahead]);
+            __builtin_prefetch(&ctx_.walk.faceCells[ahead]);
           }
         }
         if (i + kPrefetchAhead / 2 < order.size()) {
@@ -475,7 +475,7 @@ class TileSweep {
     const FaceRaster& r = setup_.rasters[face];
     const ScreenRect& rect = setup_.rects[face];
     if (static_cast<std::size_t>(face) < setup_.faceCount) {
-      s_.itemCells[item] = ctx_.topology.faceCells[face];
+      s_.itemCells[item] = ctx_.walk.faceCells[face];
     } else {
       s_.itemCells[item] = {setup_.pseudoCell[face - setup_.faceCount], -1};
     }

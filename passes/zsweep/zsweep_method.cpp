@@ -102,6 +102,20 @@ class ZSweepRenderer final : public Renderer {
     setupStats.count("index_leaves", static_cast<int64_t>(is.leaves));
     setupStats.values["index_faces_per_leaf"] = is.facesPerLeaf;
     integrator_ = makeIntegrator(data_.transferFunction, options_.integrator);
+    const Stopwatch walkWatch;
+    if (options_.skipTransparentCells) {
+      walk_ =
+          detail::makeWalkCells(*data_.mesh, *data_.topology, data_.scalars->values, *integrator_,
+                                options_.transparentError, walkFaceCells_, walkLeftOut_);
+    } else {
+      walk_ = detail::WalkCells{data_.topology->faceCells, {}};
+    }
+    setupStats.add("walk_cells", walkWatch.seconds());
+    setupStats.count("cells_left_out_transparent",
+                     std::count(walkLeftOut_.begin(), walkLeftOut_.end(), uint8_t{1}));
+    setupStats.count("faces_left_out_transparent",
+                     std::count_if(walkFaceCells_.begin(), walkFaceCells_.end(),
+                                   [](const std::array<int32_t, 2>& c) { return c[0] < 0; }));
   }
 
   Image renderFrame(const View& view, RunStats& stats) const override {
@@ -110,7 +124,8 @@ class ZSweepRenderer final : public Renderer {
     const SpareSetup spare(*this);
     detail::FrameSetup& setup = *spare.setup;
     detail::runFaceSetup(
-        detail::FaceSetupInput{*data_.mesh, *data_.topology, data_.scalars->values, view}, setup);
+        detail::FaceSetupInput{*data_.mesh, *data_.topology, data_.scalars->values, view, walk_},
+        setup);
     stats.add("face_setup", setupWatch.seconds());
 
     const std::vector<TileRect> tiles = makeTiles(view.widthPx(), view.heightPx(), options_);
@@ -124,7 +139,7 @@ class ZSweepRenderer final : public Renderer {
     image.height = view.heightPx();
     resizeLarge(image.pixels, static_cast<std::size_t>(image.width) * image.height);
 
-    const detail::TileContext context{setup,   *data_.mesh,  *data_.topology,          view,
+    const detail::TileContext context{setup,   *data_.mesh,  *data_.topology,          walk_, view,
                                       *index_, *integrator_, options_.earlyCompositing};
     std::vector<StageSpec> stages;
     stages.push_back({"query", 0, false, [&](std::size_t t) {
@@ -226,6 +241,9 @@ class ZSweepRenderer final : public Renderer {
   RenderOptions options_;
   std::unique_ptr<SpatialIndex> index_;
   std::unique_ptr<Integrator> integrator_;
+  std::vector<std::array<int32_t, 2>> walkFaceCells_;
+  std::vector<uint8_t> walkLeftOut_;
+  detail::WalkCells walk_;
   // Pixel-list pools and per-tile buffers, per worker thread, reused across tiles and frames.
   mutable PerThread<SweepScratch> scratch_;
   mutable std::mutex spareMutex_;

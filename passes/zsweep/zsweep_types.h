@@ -96,11 +96,31 @@ struct FrameSetup {
   }
 };
 
+// The cells the rays walk through. Cells whose light is negligible (walk_cells.cpp: every pixel
+// channel moves by at most a given error, none at all for error 0) are left out of the walk like
+// the space outside the mesh: per face, MeshTopology::faceCells with those cells replaced by -1
+// and the remaining cell first; a face with none left is not projected at all. A ray then
+// crosses such a region as it crosses a gap of a non-convex mesh.
+struct WalkCells {
+  std::span<const std::array<int32_t, 2>> faceCells;  // per face
+  std::span<const uint8_t> leftOut;                   // per cell, 1 when left out; empty: none
+  bool cellLeftOut(std::size_t cell) const { return !leftOut.empty() && leftOut[cell] != 0; }
+};
+
+// Builds the walk's cells into `faceCells` (left empty, and the topology's used, when no cell is
+// left out) and `leftOut`; returns the walk over whichever applies. maxError is the most any
+// pixel channel may move.
+WalkCells makeWalkCells(const TetMesh& mesh, const MeshTopology& topology,
+                        const std::vector<float>& scalars, const Integrator& integrator,
+                        double maxError, std::vector<std::array<int32_t, 2>>& faceCells,
+                        std::vector<uint8_t>& leftOut);
+
 struct FaceSetupInput {
   const TetMesh& mesh;
   const MeshTopology& topology;
   const std::vector<float>& scalars;
   const View& view;
+  const WalkCells& walk;
 };
 
 // Fills `out`, reusing its storage from an earlier frame.
@@ -191,6 +211,7 @@ struct TileContext {
   const FrameSetup& setup;
   const TetMesh& mesh;
   const MeshTopology& topology;
+  const WalkCells& walk;
   const View& view;
   const SpatialIndex& index;
   const Integrator& integrator;

@@ -374,5 +374,121 @@ TEST(ZSweepVsReference, CameraInsideTheSpxStyleMesh) {
   expectMatchesReference(data, View(camera, 96, 96), "inside_near");
 }
 
+// Cells the transfer function leaves (nearly) transparent are left out of the walk: a third of
+// the cells of SPX with its own transfer function. The built-in mesh with extinction zero over the
+// lower half of its scalar range, or 1e-9 per unit there, from outside, through the holes, in
+// parallel, and from inside a left-out cell (its cross-section pseudo-face goes too).
+struct TransparentCase {
+  SceneData data;
+  std::vector<View> views;
+};
+
+TransparentCase transparentLowerHalf(double faintOpacity) {
+  const TetMesh mesh = makeSpxStyleMesh();
+  const auto [lo, hi] =
+      std::minmax_element(mesh.fields[0].values.begin(), mesh.fields[0].values.end());
+  const double mid = 0.5 * (*lo + *hi);
+  const double diagonal = glm::length(meshBounds(mesh).hi - meshBounds(mesh).lo);
+  TransparentCase c{sceneOf(mesh, TransferFunction({{*lo, {0.9, 0.3, 0.1}}, {*hi, {0.1, 0.4, 0.9}}},
+                                                   {{*lo, faintOpacity},
+                                                    {mid, faintOpacity},
+                                                    {mid + 0.1 * (*hi - mid), 0.5},
+                                                    {*hi, 1.0}},
+                                                   0.1 * diagonal)),
+                    {}};
+  for (Camera camera : viewsAround(c.data.bounds)) {
+    for (const bool parallel : {false, true}) {
+      camera.parallelProjection = parallel;
+      c.views.emplace_back(camera, 64, 64);
+    }
+  }
+  // From the centroid of a cell wholly in the lower half, looking at the middle.
+  for (const Tet& t : c.data.mesh->tets) {
+    double top = -std::numeric_limits<double>::infinity();
+    glm::dvec3 centroid(0.0);
+    for (const int32_t v : t) {
+      top = std::max(top, static_cast<double>(c.data.scalars->values[v]));
+      centroid += 0.25 * glm::dvec3(c.data.mesh->positions[v]);
+    }
+    if (top >= mid) continue;
+    Camera camera;
+    camera.position = centroid;
+    camera.focalPoint = 0.5 * (c.data.bounds.lo + c.data.bounds.hi);
+    camera.viewAngleDeg = 80;
+    c.views.emplace_back(camera, 64, 64);
+    camera.nearDepth = 0.02 * diagonal;
+    c.views.emplace_back(camera, 64, 64);
+    break;
+  }
+  return c;
+}
+
+float maxAbsDifference(const Image& a, const Image& b) {
+  float worst = 0;
+  for (std::size_t p = 0; p < a.pixels.size(); ++p) {
+    for (int c = 0; c < 4; ++c) worst = std::max(worst, std::fabs(a.pixels[p][c] - b.pixels[p][c]));
+  }
+  return worst;
+}
+
+TEST(ZSweepTransparentCells, CellsOfZeroExtinctionAreLeftOutAndNoBitMoves) {
+  const TransparentCase c = transparentLowerHalf(0.0);
+  RenderOptions all;
+  all.skipTransparentCells = false;
+  RenderOptions oneTile;
+  oneTile.tilesX = oneTile.tilesY = 1;
+  for (std::size_t k = 0; k < c.views.size(); ++k) {
+    RunStats skipped, kept;
+    const Image a = render(c.data, c.views[k], {}, &skipped);
+    const Image b = render(c.data, c.views[k], all, &kept);
+    const Image untiled = render(c.data, c.views[k], oneTile);
+    EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(glm::vec4)), 0)
+        << "view " << k << ": max abs " << maxAbsDifference(a, b);
+    EXPECT_EQ(
+        std::memcmp(a.pixels.data(), untiled.pixels.data(), a.pixels.size() * sizeof(glm::vec4)), 0)
+        << "view " << k;
+    EXPECT_GT(skipped.counts.at("cells_left_out_transparent"),
+              static_cast<int64_t>(c.data.mesh->tetCount() / 5));
+    EXPECT_EQ(kept.counts.at("cells_left_out_transparent"), 0);
+    EXPECT_LT(skipped.counts.at("faces_projected"), kept.counts.at("faces_projected"))
+        << "view " << k;
+    float brightest = 0;
+    for (const glm::vec4& p : a.pixels) brightest = std::max(brightest, p.a);
+    EXPECT_GT(brightest, 0.01f) << "view " << k << " shows nothing";
+  }
+}
+
+TEST(ZSweepTransparentCells, NegligibleCellsMoveNoChannelBeyondTheGivenError) {
+  // Extinction 1e-9 / (0.1 diagonal) per unit: over the whole diagonal 1e-8 of alpha.
+  const TransparentCase c = transparentLowerHalf(1e-9);
+  RenderOptions all;
+  all.skipTransparentCells = false;
+  RenderOptions exactOnly;
+  exactOnly.transparentError = 0.0;
+  RenderOptions tight;
+  tight.transparentError = 1e-9;  // below what those cells may add: they stay
+  float worst = 0;
+  for (std::size_t k = 0; k < c.views.size(); ++k) {
+    RunStats skipped, exact, kept;
+    const Image a = render(c.data, c.views[k], {}, &skipped);
+    const Image b = render(c.data, c.views[k], all);
+    const Image e = render(c.data, c.views[k], exactOnly, &exact);
+    const Image t = render(c.data, c.views[k], tight, &kept);
+    EXPECT_GT(skipped.counts.at("cells_left_out_transparent"),
+              static_cast<int64_t>(c.data.mesh->tetCount() / 5));
+    EXPECT_EQ(exact.counts.at("cells_left_out_transparent"), 0);
+    EXPECT_EQ(kept.counts.at("cells_left_out_transparent"), 0);
+    EXPECT_EQ(std::memcmp(b.pixels.data(), e.pixels.data(), b.pixels.size() * sizeof(glm::vec4)),
+              0);
+    EXPECT_EQ(std::memcmp(b.pixels.data(), t.pixels.data(), b.pixels.size() * sizeof(glm::vec4)),
+              0);
+    const float difference = maxAbsDifference(a, b);
+    EXPECT_LE(difference, RenderOptions{}.transparentError) << "view " << k;
+    worst = std::max(worst, difference);
+  }
+  // The faint cells did add light (else the case shows nothing about the bound).
+  EXPECT_GT(worst, 0.0f);
+}
+
 }  // namespace
 }  // namespace vf

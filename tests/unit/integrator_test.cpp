@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "engine/integrator.h"
@@ -440,6 +441,71 @@ TEST(IntegratorBatch, EveryKindGivesItsSegmentBySegmentResultsBitForBit) {
         EXPECT_EQ(a, b) << "kind " << static_cast<int>(k) << " segment " << i << " channel " << c;
       }
     }
+  }
+}
+
+}  // namespace
+}  // namespace vf
+
+namespace vf {
+namespace {
+
+TEST(IntegratorContributionBound, BoundsEverySegmentAndIsZeroOnlyWhereSegmentsGiveExactZeros) {
+  // Extinction zero on [0, 0.3] (the node at 0.3 ends it), a color node inside that range, a
+  // faint ramp up to 0.45 and a dense part above: renderers leave out cells over ranges of small
+  // bound, so every segment must stay within it, and within a zero bound give exact zeros.
+  const TransferFunction tf(
+      {{0.0, {1.0, 0.5, 0.2}}, {0.15, {0.1, 0.9, 0.4}}, {1.0, {0, 0, 1}}},
+      {{0.0, 0.0}, {0.3, 0.0}, {0.45, 1e-6}, {0.6, 2.0}, {1.0, 0.5}}, 0.7);
+  std::mt19937 rng(5);
+  for (const IntegratorKind k : {IntegratorKind::Exact, IntegratorKind::Midpoint,
+                                 IntegratorKind::Partial, IntegratorKind::Preintegrated}) {
+    IntegratorOptions options = kind(k);
+    options.preintegratedTableSize = 16;  // coarse: its lookups blend nodes well beyond the ends
+    const auto integrator = makeIntegrator(tf, options);
+    const std::string name = toString(k);
+    EXPECT_EQ(integrator->contributionBound(-5.0, 0.1), 0.0) << name;
+    EXPECT_EQ(integrator->contributionBound(0.12, 0.12), 0.0) << name;
+    if (k != IntegratorKind::Preintegrated) {
+      EXPECT_EQ(integrator->contributionBound(0.0, 0.3), 0.0) << name;
+      EXPECT_NEAR(integrator->contributionBound(0.3, 0.45), 1e-6 / 0.7, 1e-15) << name;
+    }
+    EXPECT_GT(integrator->contributionBound(0.0, 0.35), 0.0) << name;
+    EXPECT_GE(integrator->contributionBound(0.5, 0.7), 2.0 / 0.7) << name;
+    const double inf = std::numeric_limits<double>::infinity();
+    EXPECT_EQ(integrator->contributionBound(0.1, 0.0), inf) << name;  // not a range
+    EXPECT_EQ(integrator->contributionBound(-inf, 0.1), inf) << name;
+    EXPECT_EQ(integrator->contributionBound(std::nan(""), 0.1), inf) << name;
+    // Ranges probed on a grid: each segment within its range's bound, exact zeros for bound 0.
+    int zeroRanges = 0;
+    for (double lo = -0.2; lo < 1.1; lo += 0.025) {
+      for (double hi = lo; hi < 1.1; hi += 0.025) {
+        const double bound = integrator->contributionBound(lo, hi);
+        zeroRanges += bound == 0.0 ? 1 : 0;
+        std::uniform_real_distribution<double> scalar(lo, hi), exponent(-8.0, 1.0);
+        std::vector<SegmentRequest> requests;
+        for (int i = 0; i < 8; ++i) {
+          requests.push_back({i == 0 ? lo : scalar(rng), i == 1 ? hi : scalar(rng),
+                              std::pow(10.0, exponent(rng))});
+        }
+        std::vector<glm::vec4> batch(requests.size());
+        integrator->integrateBatch(requests, batch.data());
+        for (std::size_t i = 0; i < requests.size(); ++i) {
+          const SegmentRequest& r = requests[i];
+          const glm::dvec4 rgba = integrator->integrate(r.scalarFront, r.scalarBack, r.lengthWorld);
+          if (bound == 0.0) {
+            EXPECT_EQ(rgba, glm::dvec4(0.0)) << name << " [" << lo << ", " << hi << "]";
+            EXPECT_EQ(batch[i], glm::vec4(0.0f)) << name;
+            continue;
+          }
+          for (int c = 0; c < 4; ++c) {
+            EXPECT_LE(rgba[c], bound * r.lengthWorld * (1 + 1e-12))
+                << name << " [" << lo << ", " << hi << "] channel " << c;
+          }
+        }
+      }
+    }
+    EXPECT_GT(zeroRanges, 50) << name;
   }
 }
 
