@@ -302,6 +302,7 @@ Record optionsRecord(const RenderOptions& o) {
   r["partial_table_size"] = o.integrator.partialTableSize;
   r["preintegrated_table_size"] = o.integrator.preintegratedTableSize;
   r["brick_halo"] = o.brickHalo;
+  r["vector_spans"] = o.vectorSpans;
   return r;
 }
 

@@ -153,6 +153,8 @@ void setRenderOption(RenderOptions& o, std::string_view key, std::string_view va
     o.integrator.preintegratedTableSize = static_cast<int>(parseInt(value, where, key, 2, 1024));
   } else if (key == "brick_halo") {
     o.brickHalo = parseBool(value, where, key);
+  } else if (key == "vector_spans") {
+    o.vectorSpans = parseBool(value, where, key);
   } else if (key == "max_memory") {
     o.maxMemoryBytes = parseByteSize(value, where, key);
   } else {

@@ -43,6 +43,7 @@ struct RenderOptions {
   double stepVoxels = 1.0;  // volume sample step in voxels
   BlendSchedule blend = BlendSchedule::Pipeline;
   bool brickHalo = true;           // debug switch for the stability tests
+  bool vectorSpans = true;         // debug switch: false keeps ZSWEEP's row spans scalar
   std::size_t maxMemoryBytes = 0;  // max_memory: loaders and renderers refuse more (0: no limit)
 };
 
@@ -50,6 +51,7 @@ struct RenderOptions {
 // names: method, index, integrator, tiles "16x16", tile_size, threads, early_compositing,
 // skip_transparent, transparent_error, early_termination, bricks "2x2x2", step, blend, bvh_quality,
 // octree_leaf_capacity, octree_max_depth, partial_table_size, preintegrated_table_size, brick_halo,
+// vector_spans,
 // max_memory "2G"). Throws DataError "<where>: key '<key>': ..." for an unknown key or a bad value.
 void setRenderOption(RenderOptions& options, std::string_view key, std::string_view value,
                      const std::string& where);

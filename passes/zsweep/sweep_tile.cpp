@@ -16,7 +16,10 @@
 // compositing runs early or once at the end, for any tile grid, index or thread count.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+
+#include <immintrin.h>
 
 #include <glm/geometric.hpp>
 
@@ -67,6 +70,101 @@ struct Edge {
   enum Kind { kLower, kUpper, kHorizontal } kind;
 };
 
+// The spans of four consecutive rows j .. j + 3 of a polygon without per-pixel edges, in one
+// AVX2 pass over its edges: each lane does what the scalar row loop in rasterize does for its row
+// (the root's nearest centre, the slack test, the exact predicate where it fails), so the spans
+// are the same whichever computes them. Lanes beyond the polygon's rows are computed and ignored.
+using RowLanes = double __attribute__((vector_size(32)));
+using RowMask = int64_t __attribute__((vector_size(32)));
+
+// The lanes of rowSpans4 whose root lies within the slack of a centre: the exact predicate moves
+// the guess (clamped into the lane's span, as the scalar loop's) to the first pixel inside a lower
+// edge, or the last one inside an upper edge. The inside of an edge along a row is one half-line
+// (the fill rule keeps it so on the edge itself), so any guess in [lo - 1, hi + 2] ends there.
+[[gnu::noinline, gnu::cold]] void exactBounds(const Edge& e, bool lower, int lanes, int o,
+                                              const double* cy, const double* lo, const double* hi,
+                                              double* bound) {
+  for (int r = 0; r < 4; ++r) {
+    if (!(lanes & (1 << r))) continue;
+    const int l = static_cast<int>(lo[r]), h = static_cast<int>(hi[r]);
+    const double y = cy[r];
+    int f = static_cast<int>(std::clamp(bound[r], lo[r] - 1.0, hi[r] + 2.0));
+    if (lower) {
+      while (f > l && insideEdge(e.ax, e.ay, e.bx, e.by, f - 0.5, y, o)) --f;
+      while (f <= h && !insideEdge(e.ax, e.ay, e.bx, e.by, f + 0.5, y, o)) ++f;
+    } else {
+      while (f < h && insideEdge(e.ax, e.ay, e.bx, e.by, f + 1.5, y, o)) ++f;
+      while (f >= l && !insideEdge(e.ax, e.ay, e.bx, e.by, f + 0.5, y, o)) --f;
+    }
+    bound[r] = f;
+  }
+}
+
+// The lanes of rowSpans' groups whose root lies within the slack of a centre, via exactBounds.
+__attribute__((target("avx2,fma"))) inline void exactLanes(const Edge& e, bool lower, int lanes,
+                                                           int o, const RowLanes& cy,
+                                                           const RowLanes& lo, const RowLanes& hi,
+                                                           RowLanes& bound) {
+  double cyLanes[4], loLanes[4], hiLanes[4], boundLanes[4];
+  std::memcpy(cyLanes, &cy, sizeof cyLanes);
+  std::memcpy(loLanes, &lo, sizeof loLanes);
+  std::memcpy(hiLanes, &hi, sizeof hiLanes);
+  std::memcpy(boundLanes, &bound, sizeof boundLanes);
+  exactBounds(e, lower, lanes, o, cyLanes, loLanes, hiLanes, boundLanes);
+  std::memcpy(&bound, boundLanes, sizeof bound);
+}
+
+// The spans [lo[r], hi[r]] of rows rowBegin + r < rowEnd, four rows at a time (lo and hi hold
+// rowEnd - rowBegin rounded up to a multiple of 4 entries).
+__attribute__((target("avx2,fma"))) void rowSpans(const Edge* const* lowerEdges, int lowerCount,
+                                                  const Edge* const* upperEdges, int upperCount,
+                                                  int rowBegin, int rowEnd, int c0, int c1, int o,
+                                                  int* spanLo, int* spanHi) {
+  const RowMask magnitude = RowMask{} + 0x7fffffffffffffff;
+  const __m256d loMost = _mm256_set1_pd(static_cast<double>(c1) + 1.0);
+  const __m256d hiLeast = _mm256_set1_pd(static_cast<double>(c0) - 1.0);
+  for (int j = rowBegin; j < rowEnd; j += 4) {
+    const RowLanes cy = static_cast<double>(j) + RowLanes{0.5, 1.5, 2.5, 3.5};
+    RowLanes lo = static_cast<double>(c0) - RowLanes{};
+    RowLanes hi = static_cast<double>(c1) - RowLanes{};
+    for (int k = 0; k < lowerCount; ++k) {
+      // Inside from the first centre at or after the root: the centre nearest the root.
+      const Edge& e = *lowerEdges[k];
+      const RowLanes root = e.ax + (cy - e.ay) * e.slope;
+      RowLanes bound =
+          reinterpret_cast<RowLanes>(_mm256_floor_pd(reinterpret_cast<__m256d>(root + 0.5)));
+      const RowLanes distance =
+          reinterpret_cast<RowLanes>(reinterpret_cast<RowMask>(root - bound) & magnitude);
+      const int exact = _mm256_movemask_pd(reinterpret_cast<__m256d>(distance >= e.exactBeyond));
+      if (exact != 0) [[unlikely]]
+        exactLanes(e, true, exact, o, cy, lo, hi, bound);
+      lo = reinterpret_cast<RowLanes>(
+          _mm256_max_pd(reinterpret_cast<__m256d>(lo), reinterpret_cast<__m256d>(bound)));
+    }
+    for (int k = 0; k < upperCount; ++k) {
+      // Inside up to the last centre strictly before the root: the one before the nearest.
+      const Edge& e = *upperEdges[k];
+      const RowLanes root = e.ax + (cy - e.ay) * e.slope;
+      const RowLanes nearest =
+          reinterpret_cast<RowLanes>(_mm256_floor_pd(reinterpret_cast<__m256d>(root + 0.5)));
+      const RowLanes distance =
+          reinterpret_cast<RowLanes>(reinterpret_cast<RowMask>(root - nearest) & magnitude);
+      RowLanes bound = nearest - 1.0;
+      const int exact = _mm256_movemask_pd(reinterpret_cast<__m256d>(distance >= e.exactBeyond));
+      if (exact != 0) [[unlikely]]
+        exactLanes(e, false, exact, o, cy, lo, hi, bound);
+      hi = reinterpret_cast<RowLanes>(
+          _mm256_min_pd(reinterpret_cast<__m256d>(hi), reinterpret_cast<__m256d>(bound)));
+    }
+    // Roots far beyond the span leave bounds far beyond it: back into int range, still empty.
+    const __m256d loInRange = _mm256_min_pd(reinterpret_cast<__m256d>(lo), loMost);
+    const __m256d hiInRange = _mm256_max_pd(reinterpret_cast<__m256d>(hi), hiLeast);
+    const int r = j - rowBegin;
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(spanLo + r), _mm256_cvttpd_epi32(loInRange));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(spanHi + r), _mm256_cvttpd_epi32(hiInRange));
+  }
+}
+
 class TileSweep {
  public:
   TileSweep(const TileContext& context, const TileRect& tile, SweepScratch& scratch,
@@ -76,7 +174,8 @@ class TileSweep {
         tile_(tile),
         s_(scratch),
         counters_(counters),
-        out_(out) {}
+        out_(out),
+        vectorSpans_(context.vectorSpans) {}
 
   void run(std::span<const SweepItem> order) {
     itemCount_ = order.size();
@@ -453,8 +552,8 @@ class TileSweep {
   // Depth and scalar of the pixels [lo, hi] of a row and their insertion. interpolate(i, a, b)
   // gives a and b (FaceRaster) at pixel i.
   template <class Interpolate>
-  void insertSpan(const FaceRaster& r, int32_t item, int32_t rowBase, int lo, int hi,
-                  bool perspective, const Interpolate& interpolate) {
+  [[gnu::always_inline]] void insertSpan(const FaceRaster& r, int32_t item, int32_t rowBase, int lo,
+                                         int hi, bool perspective, const Interpolate& interpolate) {
     for (int i = lo; i <= hi; ++i) {
       float depth = 0.f, scalar = 0.f;
       interpolate(i, depth, scalar);
@@ -565,6 +664,53 @@ class TileSweep {
       }
     }
 
+    // Depth and scalar of the row's covered pixels [lo, hi] and their insertion.
+    auto emitRow = [&](int j, int lo, int hi) __attribute__((always_inline)) {
+      if (lo > hi) return;
+      const double cy = j + 0.5;
+
+      const float dy = static_cast<float>(cy) - anchorY;
+      const float rowA = r.a0 + r.ay * dy;
+      const float rowB = r.b0 + r.by * dy;
+      const int32_t rowBase = (j - tile_.y0) * w - tile_.x0;
+      counters_.intersections += hi - lo + 1;
+      s_.live += static_cast<std::size_t>(hi - lo + 1);
+      if (!r.edgeOn) {
+        insertSpan(r, item, rowBase, lo, hi, perspective, [&](int i, float& a, float& b) {
+          const float dx = (static_cast<float>(i) + 0.5f) - anchorX;
+          a = rowA + r.ax * dx;
+          b = rowB + r.bx * dx;
+        });
+        return;
+      }
+      // Edge-on: each pixel takes the middle of its ray's chord through the face.
+      insertSpan(r, item, rowBase, lo, hi, perspective, [&](int i, float& a, float& b) {
+        double chordA = 0, chordB = 0;
+        if (edgeOnChordMiddle(px, py, pa, pb, count, i + 0.5, cy, chordA, chordB)) {
+          a = static_cast<float>(chordA);
+          b = static_cast<float>(chordB);
+        } else {
+          a = b = 0.f;
+          for (int v = 0; v < count; ++v) {
+            a += pa[v] / static_cast<float>(count);
+            b += pb[v] / static_cast<float>(count);
+          }
+        }
+      });
+    };
+    if (vectorSpans_ && pixelCount == 0 && rowBegin < rowEnd) {
+      const std::size_t rows = static_cast<std::size_t>(rowEnd - rowBegin);
+      if (s_.spanLo.size() < rows + 4) {
+        s_.spanLo.resize(rows + 4);
+        s_.spanHi.resize(rows + 4);
+      }
+      rowSpans(lowerEdges, lowerCount, upperEdges, upperCount, rowBegin, rowEnd, c0, c1, o,
+               s_.spanLo.data(), s_.spanHi.data());
+      for (int j = rowBegin; j < rowEnd; ++j) {
+        emitRow(j, s_.spanLo[j - rowBegin], s_.spanHi[j - rowBegin]);
+      }
+      return;
+    }
     for (int j = rowBegin; j < rowEnd; ++j) {
       const double cy = j + 0.5;
       int lo = c0, hi = c1;
@@ -606,36 +752,7 @@ class TileSweep {
         while (lo <= hi && !insideEdge(e.ax, e.ay, e.bx, e.by, lo + 0.5, cy, o)) ++lo;
         while (hi >= lo && !insideEdge(e.ax, e.ay, e.bx, e.by, hi + 0.5, cy, o)) --hi;
       }
-      if (lo > hi) continue;
-
-      const float dy = static_cast<float>(cy) - anchorY;
-      const float rowA = r.a0 + r.ay * dy;
-      const float rowB = r.b0 + r.by * dy;
-      const int32_t rowBase = (j - tile_.y0) * w - tile_.x0;
-      counters_.intersections += hi - lo + 1;
-      s_.live += static_cast<std::size_t>(hi - lo + 1);
-      if (!r.edgeOn) {
-        insertSpan(r, item, rowBase, lo, hi, perspective, [&](int i, float& a, float& b) {
-          const float dx = (static_cast<float>(i) + 0.5f) - anchorX;
-          a = rowA + r.ax * dx;
-          b = rowB + r.bx * dx;
-        });
-        continue;
-      }
-      // Edge-on: each pixel takes the middle of its ray's chord through the face.
-      insertSpan(r, item, rowBase, lo, hi, perspective, [&](int i, float& a, float& b) {
-        double chordA = 0, chordB = 0;
-        if (edgeOnChordMiddle(px, py, pa, pb, count, i + 0.5, cy, chordA, chordB)) {
-          a = static_cast<float>(chordA);
-          b = static_cast<float>(chordB);
-        } else {
-          a = b = 0.f;
-          for (int v = 0; v < count; ++v) {
-            a += pa[v] / static_cast<float>(count);
-            b += pb[v] / static_cast<float>(count);
-          }
-        }
-      });
+      emitRow(j, lo, hi);
     }
   }
 
@@ -647,6 +764,7 @@ class TileSweep {
   std::span<glm::vec4> out_;
   std::size_t itemCount_ = 0;
   std::span<const SweepItem> order_;
+  const bool vectorSpans_;
 };
 
 }  // namespace

@@ -102,6 +102,8 @@ class ZSweepRenderer final : public Renderer {
     setupStats.count("index_leaves", static_cast<int64_t>(is.leaves));
     setupStats.values["index_faces_per_leaf"] = is.facesPerLeaf;
     integrator_ = makeIntegrator(data_.transferFunction, options_.integrator);
+    vectorSpans_ =
+        options_.vectorSpans && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
     const Stopwatch walkWatch;
     if (options_.skipTransparentCells) {
       walk_ =
@@ -139,8 +141,9 @@ class ZSweepRenderer final : public Renderer {
     image.height = view.heightPx();
     resizeLarge(image.pixels, static_cast<std::size_t>(image.width) * image.height);
 
-    const detail::TileContext context{setup,   *data_.mesh,  *data_.topology,          walk_, view,
-                                      *index_, *integrator_, options_.earlyCompositing};
+    const detail::TileContext context{
+        setup,   *data_.mesh,  *data_.topology,           walk_,       view,
+        *index_, *integrator_, options_.earlyCompositing, vectorSpans_};
     std::vector<StageSpec> stages;
     stages.push_back({"query", 0, false, [&](std::size_t t) {
                         detail::queryTile(context, tiles[t], scratch_.local(), counters.local(),
@@ -244,6 +247,7 @@ class ZSweepRenderer final : public Renderer {
   std::vector<std::array<int32_t, 2>> walkFaceCells_;
   std::vector<uint8_t> walkLeftOut_;
   detail::WalkCells walk_;
+  bool vectorSpans_ = false;
   // Pixel-list pools and per-tile buffers, per worker thread, reused across tiles and frames.
   mutable PerThread<SweepScratch> scratch_;
   mutable std::mutex spareMutex_;

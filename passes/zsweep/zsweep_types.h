@@ -198,6 +198,7 @@ struct SweepScratch {
   std::size_t poolUsed = 0;  // bump pointer into pool
   std::size_t live = 0;      // entries currently pending in the tile's pixel lists
   std::vector<int32_t> touched;
+  std::vector<int> spanLo, spanHi;  // a face's row spans in the tile (rasterize)
   std::vector<double> lengthPerDepth;
   std::vector<std::array<int32_t, 2>> itemCells;  // cells of each face of the sweep order
   // Segments found by the walk and not yet composited, with their pixels, in walk order.
@@ -216,6 +217,7 @@ struct TileContext {
   const SpatialIndex& index;
   const Integrator& integrator;
   bool earlyCompositing;
+  bool vectorSpans;  // rows' spans four at a time (AVX2); the same spans as the scalar loop
 };
 
 // Tile shaft query: the tile's faces in sweep order (by the key of their nearest vertex).

@@ -39,6 +39,7 @@ struct Variant {
   int tiles;
   bool early;
   IndexKind index;
+  bool vectorSpans = true;
 };
 
 Image renderVariant(const SceneData& data, const View& view, const Variant& v) {
@@ -47,6 +48,7 @@ Image renderVariant(const SceneData& data, const View& view, const Variant& v) {
   options.tilesX = options.tilesY = v.tiles;
   options.earlyCompositing = v.early;
   options.index = v.index;
+  options.vectorSpans = v.vectorSpans;
   RunStats stats;
   return makeRenderer(data, options, stats)->renderFrame(view, stats);
 }
@@ -80,6 +82,10 @@ void expectAllVariantsIdentical(const SceneData& data, const View& view) {
       {"no early compositing, tiles 4x4", 1, 4, false, IndexKind::Octree},
       {"index none", 2, 16, true, IndexKind::None},
       {"index none, tiles 64x64, 1 thread", 1, 64, true, IndexKind::None},
+      // Row spans four rows at a time (AVX2, where the CPU has it) or row by row.
+      {"scalar spans", 2, 16, true, IndexKind::Octree, false},
+      {"scalar spans, tiles 1x1", 1, 1, true, IndexKind::Octree, false},
+      {"scalar spans, tiles 7x5", 2, 7, true, IndexKind::Octree, false},
   };
   for (const Variant& v : variants) {
     const Image got = renderVariant(data, view, v);
@@ -102,6 +108,31 @@ TEST(ZSweepDeterminism, ParallelView) {
   Camera camera = frameBounds(data.bounds);
   camera.parallelProjection = true;
   expectAllVariantsIdentical(data, View(camera, 80, 96));
+}
+
+TEST(ZSweepDeterminism, RaysThroughGridEdgesAndVertices) {
+  // Pixel centres on the projected grid lines and vertices of an axis-aligned box, and on its
+  // edge-on faces: the rasterizer's exact predicate decides rows at every grid line.
+  SceneData data;
+  auto mesh = std::make_shared<const TetMesh>(
+      makeBoxMesh({-1, -1, -1}, {1, 1, 1}, {4, 4, 4}, 5, 0.6, {0.15, 0.1, -0.12}));
+  data.topology = std::make_shared<const MeshTopology>(buildTopology(*mesh));
+  data.scalars = &mesh->fields.at(0);
+  data.bounds.lo = glm::dvec3(-1);
+  data.bounds.hi = glm::dvec3(1);
+  data.mesh = std::move(mesh);
+  data.transferFunction = TransferFunction({{0.0, {0.9, 0.5, 0.2}}, {1.0, {0.2, 0.5, 0.9}}},
+                                           {{0.0, 0.3}, {1.0, 0.9}}, 1.0);
+  Camera camera;
+  camera.position = {0, 0, 5};
+  camera.focalPoint = {0, 0, 0};
+  camera.parallelProjection = true;
+  camera.parallelScale = 65.0 / 64.0 * 1.25;
+  expectAllVariantsIdentical(data, View(camera, 65, 65));
+  camera.parallelProjection = false;
+  expectAllVariantsIdentical(data, View(camera, 65, 65));
+  camera.position = {1.5, 2.5, 4};  // oblique: grid lines cross rows at rational abscissas
+  expectAllVariantsIdentical(data, View(camera, 65, 65));
 }
 
 TEST(ZSweepDeterminism, CameraInsideTheMesh) {
