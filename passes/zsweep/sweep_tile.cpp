@@ -257,8 +257,11 @@ class TileSweep {
     ctx_.view.lengthsPerDepth(tile_.x0, tile_.y0, tile_.width(), tile_.height(), s_.lengthPerDepth);
   }
 
-  static bool less(const PixelEntry& a, const PixelEntry& b) {
-    return a.depth < b.depth || (a.depth == b.depth && a.item < b.item);
+  // Whether a new entry sorts before a pending one in (depth, item) order. Faces are projected in
+  // item order, so a new entry's item exceeds every pending one's: depth alone decides (depths
+  // are never NaN, see insertSpan).
+  static bool sortsBefore(const PixelEntry& added, const PixelEntry& pending) {
+    return added.depth < pending.depth;
   }
 
   int32_t allocateNode() {
@@ -281,7 +284,7 @@ class TileSweep {
     const int32_t node = allocateNode();
     OverflowEntry* pool = s_.pool.data();
     int32_t after = list.overflowTail;
-    while (after >= 0 && less(e, pool[after].entry)) after = pool[after].prev;
+    while (after >= 0 && sortsBefore(e, pool[after].entry)) after = pool[after].prev;
     const int32_t before = after >= 0 ? pool[after].next : list.overflowHead;
     pool[node] = OverflowEntry{e, after, before};
     if (after >= 0) {
@@ -313,7 +316,7 @@ class TileSweep {
     }
     int k = list.count;
     if (k == kInlineEntries) {
-      if (!less(e, list.inlineEntries[k - 1])) {
+      if (!sortsBefore(e, list.inlineEntries[k - 1])) {
         insertOverflow(list, e);
         return;
       }
@@ -322,7 +325,7 @@ class TileSweep {
     } else {
       ++list.count;
     }
-    while (k > 0 && less(e, list.inlineEntries[k - 1])) {
+    while (k > 0 && sortsBefore(e, list.inlineEntries[k - 1])) {
       list.inlineEntries[k] = list.inlineEntries[k - 1];
       --k;
     }
