@@ -227,7 +227,7 @@ class TileSweep {
     const std::size_t n = tile_.pixels();
     for (std::size_t p = 0; p < n; ++p) {
       advance(static_cast<int32_t>(p), kInfinity);
-      if (s_.requests.size() >= kBatchSegments) compositeRequests();
+      if (s_.requestCount >= kBatchSegments) compositeRequests();
     }
     compositeRequests();
     counters_.compositeSeconds += watch.seconds();
@@ -246,8 +246,7 @@ class TileSweep {
       list.touched = 0;
     }
     s_.touched.clear();
-    s_.requests.clear();
-    s_.requestPixels.clear();
+    s_.requestCount = 0;
     s_.itemCells.resize(itemCount_);
     s_.lengthPerDepth.resize(n);
     std::fill(out_.begin(), out_.end(), glm::vec4(0.f));
@@ -352,6 +351,13 @@ class TileSweep {
     counters_.peakEntries = std::max(counters_.peakEntries, static_cast<int64_t>(s_.live));
   }
 
+  // (Rarely: a batch fills between pixels, unless one pixel's walk requests more.)
+  [[gnu::noinline]] void growRequests() {
+    const std::size_t size = std::max<std::size_t>(2 * kBatchSegments, 2 * s_.requests.size());
+    s_.requests.resize(size);
+    s_.requestPixels.resize(size);
+  }
+
   void flushTouched(float sweepZ) {
     notePeak();
     const Stopwatch watch;
@@ -368,7 +374,7 @@ class TileSweep {
       const int32_t p = s_.touched[t];
       s_.pixels[p].touched = 0;
       advance(p, sweepZ);
-      if (s_.requests.size() >= kBatchSegments) compositeRequests();
+      if (s_.requestCount >= kBatchSegments) compositeRequests();
     }
     compositeRequests();
     s_.touched.clear();
@@ -379,20 +385,22 @@ class TileSweep {
   // segments are all requested by one advance call, so batch boundaries never reorder them, and
   // the opacity test is the one a segment-by-segment walk would make: the image is the same.
   void compositeRequests() {
-    const std::size_t n = s_.requests.size();
+    const std::size_t n = s_.requestCount;
     if (n == 0) return;
-    s_.requestColors.resize(n);
-    ctx_.integrator.integrateBatch(s_.requests, s_.requestColors.data());
+    if (s_.requestColors.size() < n) s_.requestColors.resize(n);
+    ctx_.integrator.integrateBatch(std::span<const SegmentRequest>(s_.requests.data(), n),
+                                   s_.requestColors.data());
+    std::size_t composited = 0;
     for (std::size_t k = 0; k < n; ++k) {
       glm::vec4& acc = out_[s_.requestPixels[k]];
       // Once opaque, nothing behind changes the pixel (the update would add exact zeros).
       if (acc.a < 1.0f) {
         compositeUnder(acc, s_.requestColors[k]);
-        ++counters_.segments;
+        ++composited;
       }
     }
-    s_.requests.clear();
-    s_.requestPixels.clear();
+    counters_.segments += static_cast<int64_t>(composited);
+    s_.requestCount = 0;
   }
 
   // The cell of the face of sweep item `item` that the pixel's ray crosses it from (the one on
@@ -453,14 +461,23 @@ class TileSweep {
     int count = list.count;
     // Consumes entry e, after which the ray is in nextCell.
     std::size_t consumed = 0;
+    std::size_t requested = s_.requestCount;
+    SegmentRequest* requests = s_.requests.data();
+    int32_t* requestPixels = s_.requestPixels.data();
     auto consume = [&](const PixelEntry& e, int32_t nextCell) {
       ++consumed;
       if (cell >= 0) {
         const double length =
             (static_cast<double>(e.depth) - static_cast<double>(lastDepth)) * lengthPerDepth;
         if (length > 0.0 && !opaque) {
-          s_.requests.push_back(SegmentRequest{lastScalar, e.scalar, length});
-          s_.requestPixels.push_back(pixel);
+          if (requested == s_.requests.size()) [[unlikely]] {
+            growRequests();
+            requests = s_.requests.data();
+            requestPixels = s_.requestPixels.data();
+          }
+          requests[requested] = SegmentRequest{lastScalar, e.scalar, length};
+          requestPixels[requested] = pixel;
+          ++requested;
         }
       }
       // Inside the mesh the ray's depth never goes back: an entry that sorts behind the last
@@ -546,6 +563,7 @@ class TileSweep {
       removeOverflow(list, n);
     }
     s_.live -= consumed;
+    s_.requestCount = requested;
     list.count = static_cast<uint16_t>(count);
     list.cell = cell;
     list.lastDepth = lastDepth;

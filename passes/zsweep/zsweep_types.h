@@ -201,10 +201,12 @@ struct SweepScratch {
   std::vector<int> spanLo, spanHi;  // a face's row spans in the tile (rasterize)
   std::vector<double> lengthPerDepth;
   std::vector<std::array<int32_t, 2>> itemCells;  // cells of each face of the sweep order
-  // Segments found by the walk and not yet composited, with their pixels, in walk order.
+  // Segments found by the walk and not yet composited, with their pixels, in walk order: the
+  // first requestCount entries (the vectors only grow).
   std::vector<SegmentRequest> requests;
   std::vector<int32_t> requestPixels;
   std::vector<glm::vec4> requestColors;
+  std::size_t requestCount = 0;
 };
 
 // Frame-wide context of the tile passes.
