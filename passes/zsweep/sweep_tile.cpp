@@ -685,7 +685,10 @@ class TileSweep {
       }
     }
 
-    // Depth and scalar of the row's covered pixels [lo, hi] and their insertion.
+    // Depth and scalar of the row's covered pixels [lo, hi] and their insertion. (Locals rather
+    // than members: the list stores might alias those, which would be reloaded for every row.)
+    const int tileX0 = tile_.x0, tileY0 = tile_.y0;
+    int64_t added = 0;
     auto emitRow = [&](int j, int lo, int hi) __attribute__((always_inline)) {
       if (lo > hi) return;
       const double cy = j + 0.5;
@@ -693,9 +696,8 @@ class TileSweep {
       const float dy = static_cast<float>(cy) - anchorY;
       const float rowA = r.a0 + r.ay * dy;
       const float rowB = r.b0 + r.by * dy;
-      const int32_t rowBase = (j - tile_.y0) * w - tile_.x0;
-      counters_.intersections += hi - lo + 1;
-      s_.live += static_cast<std::size_t>(hi - lo + 1);
+      const int32_t rowBase = (j - tileY0) * w - tileX0;
+      added += hi - lo + 1;
       if (!r.edgeOn) {
         insertSpan(r, item, rowBase, lo, hi, perspective, [&](int i, float& a, float& b) {
           const float dx = (static_cast<float>(i) + 0.5f) - anchorX;
@@ -725,11 +727,13 @@ class TileSweep {
         s_.spanLo.resize(rows + 4);
         s_.spanHi.resize(rows + 4);
       }
+      const int* spanLo = s_.spanLo.data();
+      const int* spanHi = s_.spanHi.data();
       rowSpans(lowerEdges, lowerCount, upperEdges, upperCount, rowBegin, rowEnd, c0, c1, o,
                s_.spanLo.data(), s_.spanHi.data());
-      for (int j = rowBegin; j < rowEnd; ++j) {
-        emitRow(j, s_.spanLo[j - rowBegin], s_.spanHi[j - rowBegin]);
-      }
+      for (int j = rowBegin; j < rowEnd; ++j)
+        emitRow(j, spanLo[j - rowBegin], spanHi[j - rowBegin]);
+      countAdded(added);
       return;
     }
     for (int j = rowBegin; j < rowEnd; ++j) {
@@ -775,6 +779,12 @@ class TileSweep {
       }
       emitRow(j, lo, hi);
     }
+    countAdded(added);
+  }
+
+  void countAdded(int64_t added) {
+    counters_.intersections += added;
+    s_.live += static_cast<std::size_t>(added);
   }
 
   const TileContext& ctx_;
