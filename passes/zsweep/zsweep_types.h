@@ -64,9 +64,10 @@ struct FaceRaster {
 };
 
 // The pixel centre nearest the middle of a face's pixel bounds: the origin of its interpolation,
-// so that the float terms stay small over the pixels it covers.
+// so that the float terms stay small over the pixels it covers. The bounds are pixel indices
+// (0 to the image side), so floor is a truncation (std::floor is a call on the baseline x86-64).
 inline float anchorOf(float lo, float hi) {
-  return std::floor(0.5f * (lo + hi)) + 0.5f;
+  return static_cast<float>(static_cast<int>(0.5f * (lo + hi))) + 0.5f;
 }
 
 // Output of face setup: read-only for every tile of the frame.
@@ -325,9 +326,16 @@ inline double firstCentreAtOrAfter(double x) {
   return c;
 }
 
+// floor(y) for |y| < 2^52, as ceilSmall.
+inline double floorSmall(double y) {
+  const double t = static_cast<double>(static_cast<int64_t>(y));  // toward zero
+  return t > y ? t - 1.0 : t;
+}
+
 // Last pixel index i with i + 0.5 <= x (x finite), exactly.
 inline double lastCentreAtOrBefore(double x) {
-  double c = std::floor(x - 0.5);
+  constexpr double kExactIntegers = 4503599627370496.0;  // 2^52
+  double c = std::fabs(x) < kExactIntegers ? floorSmall(x - 0.5) : std::floor(x - 0.5);
   if (c + 1.5 <= x) c += 1.0;
   if (c + 0.5 > x) c -= 1.0;
   return c;
