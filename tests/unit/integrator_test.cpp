@@ -454,9 +454,8 @@ TEST(IntegratorContributionBound, BoundsEverySegmentAndIsZeroOnlyWhereSegmentsGi
   // Extinction zero on [0, 0.3] (the node at 0.3 ends it), a color node inside that range, a
   // faint ramp up to 0.45 and a dense part above: renderers leave out cells over ranges of small
   // bound, so every segment must stay within it, and within a zero bound give exact zeros.
-  const TransferFunction tf(
-      {{0.0, {1.0, 0.5, 0.2}}, {0.15, {0.1, 0.9, 0.4}}, {1.0, {0, 0, 1}}},
-      {{0.0, 0.0}, {0.3, 0.0}, {0.45, 1e-6}, {0.6, 2.0}, {1.0, 0.5}}, 0.7);
+  const TransferFunction tf({{0.0, {1.0, 0.5, 0.2}}, {0.15, {0.1, 0.9, 0.4}}, {1.0, {0, 0, 1}}},
+                            {{0.0, 0.0}, {0.3, 0.0}, {0.45, 1e-6}, {0.6, 2.0}, {1.0, 0.5}}, 0.7);
   std::mt19937 rng(5);
   for (const IntegratorKind k : {IntegratorKind::Exact, IntegratorKind::Midpoint,
                                  IntegratorKind::Partial, IntegratorKind::Preintegrated}) {
