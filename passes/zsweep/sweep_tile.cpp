@@ -70,22 +70,28 @@ struct Edge {
   enum Kind { kLower, kUpper, kHorizontal } kind;
 };
 
-// The spans of four consecutive rows j .. j + 3 of a polygon without per-pixel edges, in one
-// AVX2 pass over its edges: each lane does what the scalar row loop in rasterize does for its row
-// (the root's nearest centre, the slack test, the exact predicate where it fails), so the spans
-// are the same whichever computes them. Lanes beyond the polygon's rows are computed and ignored.
+// Row spans four rows at a time (rowSpans): each lane does what the scalar row loop in rasterize
+// does for its row (the root's nearest centre, the slack test, the exact predicate where it
+// fails), so the spans are the same whichever computes them. Lanes beyond the polygon's rows are
+// computed and ignored.
 using RowLanes = double __attribute__((vector_size(32)));
 using RowMask = int64_t __attribute__((vector_size(32)));
 
-// The lanes of rowSpans4 whose root lies within the slack of a centre: the exact predicate moves
+// The lanes of rowSpans whose root lies within the slack of a centre: the exact predicate moves
 // the guess (clamped into the lane's span, as the scalar loop's) to the first pixel inside a lower
 // edge, or the last one inside an upper edge. The inside of an edge along a row is one half-line
 // (the fill rule keeps it so on the edge itself), so any guess in [lo - 1, hi + 2] ends there.
+// A lane already empty stays so whatever this edge does, and its bounds may lie far outside the
+// tile (roots of edges extrapolated to rows beyond the polygon's): it keeps its bound.
 [[gnu::noinline, gnu::cold]] void exactBounds(const Edge& e, bool lower, int lanes, int o,
                                               const double* cy, const double* lo, const double* hi,
                                               double* bound) {
   for (int r = 0; r < 4; ++r) {
     if (!(lanes & (1 << r))) continue;
+    if (lo[r] > hi[r]) {
+      bound[r] = lower ? lo[r] : hi[r];
+      continue;
+    }
     const int l = static_cast<int>(lo[r]), h = static_cast<int>(hi[r]);
     const double y = cy[r];
     int f = static_cast<int>(std::clamp(bound[r], lo[r] - 1.0, hi[r] + 2.0));

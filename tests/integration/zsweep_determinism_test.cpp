@@ -66,12 +66,13 @@ int differingPixels(const Image& a, const Image& b) {
   return n;
 }
 
-void expectAllVariantsIdentical(const SceneData& data, const View& view) {
+void expectAllVariantsIdentical(const SceneData& data, const View& view,
+                                float minimumAlphaSum = 10.0f) {
   const Variant base{"2 threads, 16x16, early, octree", 2, 16, true, IndexKind::Octree};
   const Image expected = renderVariant(data, view, base);
   float total = 0;
   for (const glm::vec4& p : expected.pixels) total += p.a;
-  ASSERT_GT(total, 10.0f) << "the view shows nothing: the comparison would be vacuous";
+  ASSERT_GT(total, minimumAlphaSum) << "the view shows nothing: the comparison would be vacuous";
   const Variant variants[] = {
       {"1 thread", 1, 16, true, IndexKind::Octree},
       {"tiles 1x1", 2, 1, true, IndexKind::Octree},
@@ -133,6 +134,41 @@ TEST(ZSweepDeterminism, RaysThroughGridEdgesAndVertices) {
   expectAllVariantsIdentical(data, View(camera, 65, 65));
   camera.position = {1.5, 2.5, 4};  // oblique: grid lines cross rows at rational abscissas
   expectAllVariantsIdentical(data, View(camera, 65, 65));
+}
+
+TEST(ZSweepDeterminism, SliversWithEdgesThroughPixelCentresAndNearlyHorizontalEdges) {
+  // Faces one row high whose nearly horizontal edges (slopes about 1e13 px per px, slack beyond
+  // half a pixel) put their roots far outside the tile and send every row to the exact predicate,
+  // as does a vertical edge through a column of pixel centres: the exact lanes must clamp such
+  // bounds into int range and give the scalar loop's spans.
+  SceneData data;
+  auto mesh = std::make_shared<TetMesh>();
+  mesh->fields.push_back({"s", {}});
+  for (const float side : {1.0f, -1.0f}) {
+    const auto base = static_cast<int32_t>(mesh->positions.size());
+    const float x = 10.5f;
+    // The nearly horizontal edge first in the face's edge order (its far vertex has the lowest id).
+    mesh->positions.push_back({x + side * 50.2f, 1e-12f, 0.0f});
+    mesh->positions.push_back({x, 0.0f, 0.0f});
+    mesh->positions.push_back({x, -0.7f, 0.0f});
+    mesh->positions.push_back({x + side * 9.5f, -0.3f, -1.0f});
+    mesh->tets.push_back({base, base + 1, base + 2, base + 3});
+    for (const float v : {0.2f, 0.5f, 0.9f, 0.4f}) mesh->fields[0].values.push_back(v);
+  }
+  data.topology = std::make_shared<const MeshTopology>(buildTopology(*mesh));
+  data.scalars = &mesh->fields.at(0);
+  data.bounds.lo = glm::dvec3(-40, -1, -1);
+  data.bounds.hi = glm::dvec3(61, 1, 0);
+  data.mesh = std::move(mesh);
+  data.transferFunction = TransferFunction({{0.0, {0.9, 0.5, 0.2}}, {1.0, {0.2, 0.5, 0.9}}},
+                                           {{0.0, 5.0}, {1.0, 9.0}}, 1.0);
+  // Parallel, one world unit per pixel, world y = 0 on screen row 5.2.
+  Camera camera;
+  camera.parallelProjection = true;
+  camera.parallelScale = 32.0;
+  camera.position = {32.0, -26.8, 10.0};
+  camera.focalPoint = {32.0, -26.8, 0.0};
+  expectAllVariantsIdentical(data, View(camera, 64, 64), 0.1f);
 }
 
 TEST(ZSweepDeterminism, CameraInsideTheMesh) {
