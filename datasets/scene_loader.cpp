@@ -46,17 +46,6 @@ void checkFileFitsBudget(const std::filesystem::path& path, std::size_t maxBytes
 
 }  // namespace
 
-Bounds3 meshBounds(const TetMesh& mesh) {
-  Bounds3 b;
-  if (mesh.positions.empty()) return b;
-  b.lo = b.hi = glm::dvec3(mesh.positions.front());
-  for (const auto& p : mesh.positions) {
-    b.lo = glm::min(b.lo, glm::dvec3(p));
-    b.hi = glm::max(b.hi, glm::dvec3(p));
-  }
-  return b;
-}
-
 SceneData meshSceneData(TetMesh mesh, const Scene& scene) {
   SceneData data;
   if (mesh.tets.empty()) throw DataError(scene.sourceName + ": the mesh has no tetrahedra");

@@ -9,9 +9,6 @@ namespace vf {
 // transfer function over the data range when the scene has none, and the bounds.
 SceneData loadSceneData(const Scene& scene);
 
-// The box of the mesh's vertices (default bounds for an empty mesh).
-Bounds3 meshBounds(const TetMesh& mesh);
-
 // The same for a mesh already in memory: the scene's field, its transfer function or the
 // default over the field's range, topology and bounds; `scene.sourceName` names it in errors.
 SceneData meshSceneData(TetMesh mesh, const Scene& scene);

@@ -37,4 +37,15 @@ double signedVolume(const TetMesh& mesh, const Tet& tet) {
   return glm::dot(b - a, glm::cross(c - a, d - a)) / 6.0;
 }
 
+Bounds3 meshBounds(const TetMesh& mesh) {
+  Bounds3 b;
+  if (mesh.positions.empty()) return b;
+  b.lo = b.hi = glm::dvec3(mesh.positions.front());
+  for (const auto& p : mesh.positions) {
+    b.lo = glm::min(b.lo, glm::dvec3(p));
+    b.hi = glm::max(b.hi, glm::dvec3(p));
+  }
+  return b;
+}
+
 }  // namespace vf

@@ -9,6 +9,8 @@
 
 #include <glm/vec3.hpp>
 
+#include "engine/camera.h"
+
 namespace vf {
 
 using Tet = std::array<int32_t, 4>;
@@ -54,5 +56,8 @@ MeshTopology buildTopology(const TetMesh& mesh);
 
 // Signed volume of a tet (positive for a right-handed vertex order).
 double signedVolume(const TetMesh& mesh, const Tet& tet);
+
+// The box of the mesh's vertices (default bounds for an empty mesh).
+Bounds3 meshBounds(const TetMesh& mesh);
 
 }  // namespace vf

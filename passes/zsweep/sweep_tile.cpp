@@ -120,8 +120,8 @@ __attribute__((target("avx2,fma"))) inline void exactLanes(const Edge& e, bool l
   std::memcpy(&bound, boundLanes, sizeof bound);
 }
 
-// The spans [lo[r], hi[r]] of rows rowBegin + r < rowEnd, four rows at a time (lo and hi hold
-// rowEnd - rowBegin rounded up to a multiple of 4 entries).
+// The spans [spanLo[r], spanHi[r]] of rows rowBegin + r < rowEnd, four rows at a time (each
+// array holds rowEnd - rowBegin rounded up to a multiple of 4 entries).
 __attribute__((target("avx2,fma"))) void rowSpans(const Edge* const* lowerEdges, int lowerCount,
                                                   const Edge* const* upperEdges, int upperCount,
                                                   int rowBegin, int rowEnd, int c0, int c1, int o,

@@ -24,13 +24,8 @@ WalkCells makeWalkCells(const TetMesh& mesh, const MeshTopology& topology,
                         const std::vector<float>& scalars, const Integrator& integrator,
                         double maxError, std::vector<std::array<int32_t, 2>>& faceCells,
                         std::vector<uint8_t>& leftOut) {
-  const glm::vec3 inf(std::numeric_limits<float>::infinity());
-  glm::dvec3 lo(inf), hi(-inf);
-  for (const glm::vec3& p : mesh.positions) {
-    lo = glm::min(lo, glm::dvec3(p));
-    hi = glm::max(hi, glm::dvec3(p));
-  }
-  const double diagonal = mesh.positions.empty() ? 0.0 : glm::length(hi - lo);
+  const Bounds3 bounds = meshBounds(mesh);
+  const double diagonal = glm::length(bounds.hi - bounds.lo);
   const double maxBound = diagonal > 0.0 && std::isfinite(diagonal) && maxError > 0.0
                               ? maxError / (2.0 * diagonal)
                               : 0.0;

@@ -16,6 +16,7 @@
 #include "datasets/mesh_io.h"
 #include "datasets/scene_loader.h"
 #include "engine/error.h"
+#include "engine/image_io.h"
 #include "engine/renderer.h"
 #include "tests/support/test_support.h"
 
@@ -424,11 +425,7 @@ TransparentCase transparentLowerHalf(double faintOpacity) {
 }
 
 float maxAbsDifference(const Image& a, const Image& b) {
-  float worst = 0;
-  for (std::size_t p = 0; p < a.pixels.size(); ++p) {
-    for (int c = 0; c < 4; ++c) worst = std::max(worst, std::fabs(a.pixels[p][c] - b.pixels[p][c]));
-  }
-  return worst;
+  return static_cast<float>(compareImages(a, b, 0.0).overall.maxAbs);
 }
 
 TEST(ZSweepTransparentCells, CellsOfZeroExtinctionAreLeftOutAndNoBitMoves) {
