@@ -438,15 +438,16 @@ class TileSweep {
   }
 
   // Inside a cell: an entry on one of its faces (its exit). Outside: a boundary face or a
-  // pseudo-face (whose one cell makes it look like a boundary face).
+  // pseudo-face (whose one cell makes it look like a boundary face). Outside is cell -1, and every
+  // projected item's first cell is a cell (face setup culls faces without one), so matching either
+  // slot decides both cases without a branch: the walk's outcomes are hard to predict.
   bool continuesWalk(const PixelEntry& e, int32_t cell) const {
     const auto& cells = s_.itemCells[e.item];
-    return cell >= 0 ? (cells[0] == cell || cells[1] == cell) : cells[1] < 0;
+    return (cells[0] == cell) | (cells[1] == cell);
   }
 
   int32_t cellBeyond(const PixelEntry& e, int32_t cell) const {
     const auto& cells = s_.itemCells[e.item];
-    if (cell < 0) return cells[0];
     return cells[0] == cell ? cells[1] : cells[0];
   }
 
@@ -501,9 +502,11 @@ class TileSweep {
       // final and continues the walk (what the search below would find first).
       while (head < count) {
         const PixelEntry& e = list.inlineEntries[head];
-        if (!(e.depth < finalZ) || !continuesWalk(e, cell)) break;
+        const auto& cells = s_.itemCells[e.item];
+        const int32_t beyond = cells[0] == cell ? cells[1] : cells[0];
+        if (!(e.depth < finalZ) | !continuesWalk(e, cell)) break;
         ++head;
-        consume(e, cellBeyond(e, cell));
+        consume(e, beyond);
       }
       if (head == count && list.overflowHead < 0) break;
       PixelEntry e{};
