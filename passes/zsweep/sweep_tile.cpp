@@ -444,7 +444,7 @@ class TileSweep {
   // data, which the branch predictor cannot learn.
   bool continuesWalk(const PixelEntry& e, int32_t cell) const {
     const auto& cells = s_.itemCells[e.item];
-    return (cells[0] == cell) | (cells[1] == cell);
+    return static_cast<int>(cells[0] == cell) | static_cast<int>(cells[1] == cell);
   }
 
   int32_t cellBeyond(const PixelEntry& e, int32_t cell) const {
