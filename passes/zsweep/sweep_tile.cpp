@@ -438,10 +438,10 @@ class TileSweep {
   }
 
   // Inside a cell: an entry on one of its faces (its exit). Outside: a boundary face or a
-  // pseudo-face (whose one cell makes it look like a boundary face). Outside is cell -1, and an
-  // item's second cell is a cell only if its first is (the topology and walk_cells put a cell
-  // first), so matching either slot decides both cases without a branch: the walk's outcomes are
-  // data, which the branch predictor cannot learn.
+  // pseudo-face (whose one cell makes it look like a boundary face). Outside is cell -1, as is a
+  // face's missing cell, so matching either slot decides both cases, in whichever slot the
+  // missing cell is, without a branch: the outcomes are the mesh's data, which the branch
+  // predictor cannot learn.
   bool continuesWalk(const PixelEntry& e, int32_t cell) const {
     const auto& cells = s_.itemCells[e.item];
     return static_cast<int>(cells[0] == cell) | static_cast<int>(cells[1] == cell);
