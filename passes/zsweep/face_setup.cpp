@@ -86,8 +86,9 @@ struct RayMaps {
 // Depth (as 1/depth for perspective) and scalar (as scalar/depth) of the plane through three
 // world points, as affine functions of pixel coordinates. Returns false when the plane contains
 // the view direction (the face is seen edge-on).
-bool planeInterpolation(const View& view, const RayMaps& rays, const glm::dvec3 p[3],
-                        const double s[3], Affine& a, Affine& b) {
+[[gnu::always_inline]] inline bool planeInterpolation(const View& view, const RayMaps& rays,
+                                                      const glm::dvec3 p[3], const double s[3],
+                                                      Affine& a, Affine& b) {
   const glm::dvec3 e1 = p[1] - p[0];
   const glm::dvec3 e2 = p[2] - p[0];
   const glm::dvec3 n = glm::cross(e1, e2);
@@ -123,7 +124,8 @@ bool planeInterpolation(const View& view, const RayMaps& rays, const glm::dvec3 
 }
 
 // Pixel index range [lo, hi) whose centres lie in [minX, maxX], clamped to [0, size).
-void centreRange(double minX, double maxX, int size, float& lo, float& hi) {
+[[gnu::always_inline]] inline void centreRange(double minX, double maxX, int size, float& lo,
+                                               float& hi) {
   const double clampLo = std::clamp(minX, -1.0, size + 1.0);
   const double clampHi = std::clamp(maxX, -1.0, size + 1.0);
   const double first = std::max(0.0, firstCentreAtOrAfter(clampLo));
