@@ -437,18 +437,17 @@ class TileSweep {
     return -1;
   }
 
-  // Inside a cell: an entry on one of its faces (its exit). Outside: a boundary face or a
-  // pseudo-face (whose one cell makes it look like a boundary face). Outside is cell -1, as is a
-  // face's missing cell, so matching either slot decides both cases, in whichever slot the
-  // missing cell is, without a branch: the outcomes are the mesh's data, which the branch
-  // predictor cannot learn.
-  bool continuesWalk(const PixelEntry& e, int32_t cell) const {
-    const auto& cells = s_.itemCells[e.item];
+  // Whether an entry whose item has `cells` continues the walk from `cell`. Inside a cell: an
+  // entry on one of its faces (its exit). Outside: a boundary face or a pseudo-face (whose one
+  // cell makes it look like a boundary face). Outside is cell -1, as is a face's missing cell, so
+  // matching either slot decides both cases, in whichever slot the missing cell is, without a
+  // branch: the outcomes are the mesh's data, which the branch predictor cannot learn.
+  static bool continuesWalk(const std::array<int32_t, 2>& cells, int32_t cell) {
     return static_cast<int>(cells[0] == cell) | static_cast<int>(cells[1] == cell);
   }
 
-  int32_t cellBeyond(const PixelEntry& e, int32_t cell) const {
-    const auto& cells = s_.itemCells[e.item];
+  // The cell the walk enters through an entry that continues it (`cells` being its item's).
+  static int32_t cellBeyond(const std::array<int32_t, 2>& cells, int32_t cell) {
     return cells[0] == cell ? cells[1] : cells[0];
   }
 
@@ -504,8 +503,8 @@ class TileSweep {
       while (head < count) {
         const PixelEntry& e = list.inlineEntries[head];
         const auto& cells = s_.itemCells[e.item];
-        const int32_t beyond = cells[0] == cell ? cells[1] : cells[0];
-        if (!(e.depth < finalZ) | !continuesWalk(e, cell)) break;
+        const int32_t beyond = cellBeyond(cells, cell);
+        if (!(e.depth < finalZ) | !continuesWalk(cells, cell)) break;
         ++head;
         consume(e, beyond);
       }
@@ -520,7 +519,7 @@ class TileSweep {
           exhausted = true;
           break;
         }
-        if (continuesWalk(candidate, cell)) {
+        if (continuesWalk(s_.itemCells[candidate.item], cell)) {
           found = true;
           break;
         }
@@ -536,7 +535,7 @@ class TileSweep {
       } else if (!exhausted) {
         for (int32_t n = list.overflowHead; n >= 0 && s_.pool[n].entry.depth < finalZ;
              n = s_.pool[n].next) {
-          if (continuesWalk(s_.pool[n].entry, cell)) {
+          if (continuesWalk(s_.itemCells[s_.pool[n].entry.item], cell)) {
             e = s_.pool[n].entry;
             removeOverflow(list, n);
             found = true;
@@ -559,7 +558,7 @@ class TileSweep {
         }
         break;
       }
-      consume(e, cellBeyond(e, cell));
+      consume(e, cellBeyond(s_.itemCells[e.item], cell));
     }
     // Every overflow entry stays behind every inline one, and the inline slots are full whenever
     // the overflow is in use (insert relies on both).
