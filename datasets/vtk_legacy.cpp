@@ -413,7 +413,9 @@ class LegacyReader {
     const std::vector<int32_t> list =
         readIntegers<int32_t>(static_cast<std::size_t>(second), {SampleType::I32}, "CELLS");
     offsets.assign(1, 0);
-    offsets.reserve(static_cast<std::size_t>(first) + 1);
+    // Each cell takes at least its size entry from the list: a larger count fails in the loop
+    // below, so it must not size the reservation (a corrupt count would exhaust memory first).
+    offsets.reserve(std::min(static_cast<std::size_t>(first), list.size()) + 1);
     ids.reserve(list.size());
     std::size_t pos = 0;
     for (long long c = 0; c < first; ++c) {
