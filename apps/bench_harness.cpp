@@ -32,11 +32,11 @@
 #include "datasets/scene_loader.h"
 #include "engine/camera.h"
 #include "engine/error.h"
-#include "engine/flow_graph.h"
 #include "engine/image_io.h"
 #include "engine/renderer.h"
 #include "engine/scene.h"
 #include "engine/stats.h"
+#include "engine/threads.h"
 
 extern char** environ;
 

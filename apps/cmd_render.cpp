@@ -25,6 +25,7 @@
 #include "engine/renderer.h"
 #include "engine/scene.h"
 #include "engine/stats.h"
+#include "engine/threads.h"
 
 namespace vf::app {
 namespace {

@@ -19,8 +19,8 @@
 #include <glm/geometric.hpp>
 
 #include "datasets/generators.h"
-#include "engine/flow_graph.h"
 #include "engine/renderer.h"
+#include "engine/threads.h"
 #include "passes/bricks/bricks_types.h"
 
 namespace vf {

@@ -31,9 +31,9 @@
 #include "bench/bench_scenes.h"
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
-#include "engine/flow_graph.h"
 #include "engine/renderer.h"
 #include "engine/spatial_index.h"
+#include "engine/threads.h"
 
 namespace vf {
 namespace {

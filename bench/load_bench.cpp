@@ -19,9 +19,9 @@
 
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
-#include "engine/flow_graph.h"
 #include "engine/large_array.h"
 #include "engine/mesh.h"
+#include "engine/threads.h"
 
 namespace vf {
 namespace {

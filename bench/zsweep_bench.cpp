@@ -22,10 +22,10 @@
 #include "bench/bench_scenes.h"
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
-#include "engine/flow_graph.h"
 #include "engine/integrator.h"
 #include "engine/renderer.h"
 #include "engine/scene.h"
+#include "engine/threads.h"
 
 namespace vf {
 namespace {

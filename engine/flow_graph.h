@@ -7,11 +7,8 @@
 // item's message). Items are taken dynamically by the workers, as the paper's work queue.
 #include <cstddef>
 #include <functional>
-#include <memory>
 #include <string>
 #include <vector>
-
-#include <oneapi/tbb/enumerable_thread_specific.h>
 
 #include "engine/stats.h"
 
@@ -35,38 +32,5 @@ struct GraphOptions {
 // cancels the graph and is rethrown here after the graph has drained.
 void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
                     const GraphOptions& options, RunStats* stats);
-
-// Limits the worker threads of everything run while it lives (0: all cores).
-class ThreadLimit {
- public:
-  explicit ThreadLimit(int threads);
-  ~ThreadLimit();
-  ThreadLimit(const ThreadLimit&) = delete;
-  ThreadLimit& operator=(const ThreadLimit&) = delete;
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
-
-// The number of threads that may run at once here, and the calling worker's index in [0, it).
-int maxConcurrency();
-int workerIndex();
-
-// Per-thread scratch, created lazily by each thread and reused across items and frames.
-template <class T>
-class PerThread {
- public:
-  PerThread() = default;
-  explicit PerThread(std::function<T()> make) : local_(std::move(make)) {}
-  T& local() { return local_.local(); }
-  template <class F>
-  void forEach(F&& f) {
-    for (T& t : local_) f(t);
-  }
-
- private:
-  oneapi::tbb::enumerable_thread_specific<T> local_;
-};
 
 }  // namespace vf

@@ -47,7 +47,7 @@
 #include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
 
-#include "engine/flow_graph.h"
+#include "engine/threads.h"
 
 namespace vf {
 namespace {

@@ -17,9 +17,9 @@
 #include <oneapi/tbb/parallel_for.h>
 
 #include "engine/error.h"
-#include "engine/flow_graph.h"
 #include "engine/large_array.h"
 #include "engine/mesh.h"
+#include "engine/threads.h"
 
 namespace vf {
 namespace {

@@ -14,10 +14,10 @@
 #include <glm/geometric.hpp>
 
 #include "engine/embree.h"
-#include "engine/flow_graph.h"
 #include "engine/index/face_set.h"
 #include "engine/index/indexes.h"
 #include "engine/stats.h"
+#include "engine/threads.h"
 
 namespace vf {
 namespace {

@@ -17,10 +17,10 @@
 #include <oneapi/tbb/parallel_for.h>
 #include <glm/common.hpp>
 
-#include "engine/flow_graph.h"
 #include "engine/index/face_set.h"
 #include "engine/index/indexes.h"
 #include "engine/stats.h"
+#include "engine/threads.h"
 
 namespace vf {
 namespace {

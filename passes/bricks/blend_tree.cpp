@@ -6,6 +6,7 @@
 #include <algorithm>
 
 #include "engine/flow_graph.h"
+#include "engine/threads.h"
 #include "passes/bricks/bricks_types.h"
 
 namespace vf::detail {

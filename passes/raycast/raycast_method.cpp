@@ -2,6 +2,7 @@
 
 #include "engine/flow_graph.h"
 #include "engine/stats.h"
+#include "engine/threads.h"
 #include "passes/methods.h"
 #include "passes/raycast/raycast_passes.h"
 

@@ -8,7 +8,7 @@
 #include <glm/geometric.hpp>
 
 #include "engine/error.h"
-#include "engine/flow_graph.h"
+#include "engine/threads.h"
 #include "passes/methods.h"
 #include "passes/reference/reference_passes.h"
 

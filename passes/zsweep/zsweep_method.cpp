@@ -10,6 +10,7 @@
 #include "engine/integrator.h"
 #include "engine/large_array.h"
 #include "engine/spatial_index.h"
+#include "engine/threads.h"
 #include "passes/methods.h"
 #include "passes/zsweep/zsweep_types.h"
 

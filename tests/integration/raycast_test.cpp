@@ -11,8 +11,8 @@
 
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
-#include "engine/flow_graph.h"
 #include "engine/renderer.h"
+#include "engine/threads.h"
 #include "tests/support/test_support.h"
 
 namespace vf {

@@ -11,8 +11,8 @@
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
 #include "datasets/scene_loader.h"
-#include "engine/flow_graph.h"
 #include "engine/renderer.h"
+#include "engine/threads.h"
 #include "passes/reference/reference_passes.h"
 #include "tests/support/test_support.h"
 

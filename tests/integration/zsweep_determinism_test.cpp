@@ -9,8 +9,8 @@
 #include <glm/geometric.hpp>
 
 #include "datasets/generators.h"
-#include "engine/flow_graph.h"
 #include "engine/renderer.h"
+#include "engine/threads.h"
 
 namespace vf {
 namespace {

@@ -14,9 +14,9 @@
 
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
-#include "engine/flow_graph.h"
 #include "engine/mesh.h"
 #include "engine/mesh_quality.h"
+#include "engine/threads.h"
 #include "tests/stability/stability_support.h"
 #include "tests/support/test_support.h"
 

@@ -13,8 +13,8 @@
 
 #include "datasets/generators.h"
 #include "datasets/scene_loader.h"
-#include "engine/flow_graph.h"
 #include "engine/renderer.h"
+#include "engine/threads.h"
 
 namespace vf {
 namespace {

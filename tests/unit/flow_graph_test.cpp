@@ -1,4 +1,5 @@
 #include "engine/flow_graph.h"
+#include "engine/threads.h"
 
 #include <atomic>
 #include <stdexcept>

@@ -9,8 +9,8 @@
 
 #include "datasets/generators.h"
 #include "engine/error.h"
-#include "engine/flow_graph.h"
 #include "engine/mesh.h"
+#include "engine/threads.h"
 
 namespace vf {
 namespace {
