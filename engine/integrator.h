@@ -1,5 +1,5 @@
 #pragma once
-// Ray-segment integrators shared by every mesh method (DESIGN.md "Optical model").
+// Ray-segment integrators shared by every mesh method (docs/design.md "Optical model").
 #include <cstring>
 #include <memory>
 #include <span>

@@ -1,5 +1,6 @@
 #pragma once
-// Scene files (DESIGN.md "Scene file"): JSON parsed into typed config. Unknown keys are errors.
+// Scene files (docs/design.md "Scene file"): JSON parsed into typed config. Unknown keys are
+// errors.
 #include <filesystem>
 #include <optional>
 #include <string>

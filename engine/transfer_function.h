@@ -18,7 +18,7 @@ struct OpacityNode {
 };
 
 // For meshes the opacity is an extinction coefficient per unit_distance (tau = a / d); for volumes
-// it is the opacity of a slab of thickness unit_distance (DESIGN.md "Optical model").
+// it is the opacity of a slab of thickness unit_distance (docs/design.md "Optical model").
 class TransferFunction {
  public:
   TransferFunction() = default;

@@ -20,7 +20,7 @@ IN.json (written by the harness):
     image       path of the output: float32 RGBA, premultiplied, row 0 at the top
 OUT.json: frame_seconds (list), vtk_version, mapper_class, integrator, pixel_shift, image.
 
-Semantics kept equal to volflow's (DESIGN.md):
+Semantics kept equal to volflow's (docs/design.md):
 - Camera fields are vtkCamera's already. volflow's rays go through pixel centres; VTK's Bunyk
   ray caster (ug-raycast) shoots them through pixel corners, so its view is shifted by half a
   pixel with vtkCamera::SetWindowCenter. PIXEL_SHIFT below holds, per mapper, the shift of

@@ -1,7 +1,7 @@
 #pragma once
 // The transfer function as the integrators see it: color and extinction at every breakpoint,
 // linear between breakpoints, constant outside them, and the splitting of a segment at the
-// breakpoints it crosses (DESIGN.md "Optical model").
+// breakpoints it crosses (docs/design.md "Optical model").
 #include <algorithm>
 #include <array>
 #include <cmath>

@@ -1,4 +1,4 @@
-// Brick setup (DESIGN.md "The flow graphs", volume frame, step 1): once per volume, view
+// Brick setup (docs/design.md "The flow graphs", volume frame, step 1): once per volume, view
 // independent. Cuts the voxel lattice into bricks by count, copies each brick's voxels with a
 // one-voxel halo, records each brick's value range, and builds the float transfer function.
 #include <algorithm>

@@ -1,5 +1,5 @@
-// The bricks method (DESIGN.md "The flow graphs", volume frame): brick setup once, then per frame
-// visibility order, brick casting, and pipeline (or tree) blending. See README.md.
+// The bricks method (docs/design.md "The flow graphs", volume frame): brick setup once, then per
+// frame visibility order, brick casting, and pipeline (or tree) blending. See README.md.
 #include "engine/error.h"
 #include "passes/bricks/bricks_types.h"
 #include "passes/methods.h"

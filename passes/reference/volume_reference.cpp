@@ -1,6 +1,6 @@
 // The volume reference: every pixel's ray marched in double precision, trilinear interpolation
 // in double, the transfer function evaluated exactly (engine/transfer_function.h), the structured
-// opacity correction alpha = 1 - (1 - a)^(dt / unit_distance) (DESIGN.md "Optical model").
+// opacity correction alpha = 1 - (1 - a)^(dt / unit_distance) (docs/design.md "Optical model").
 //
 // Lattice: the bricks method's convention (passes/bricks/bricks_types.h, RayLattice): samples at
 // t_k = t0 + k dt for t_k < t1, [t0, t1) the ray's interval in the volume's box clipped to

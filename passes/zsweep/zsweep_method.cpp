@@ -1,4 +1,4 @@
-// Wiring of the tile-parallel ZSWEEP (DESIGN.md "The flow graphs", tetrahedral frame): the
+// Wiring of the tile-parallel ZSWEEP (docs/design.md "The flow graphs", tetrahedral frame): the
 // spatial index is built once; each frame runs face setup in parallel over faces, then a linear
 // flow graph over tiles taken dynamically by the workers: query -> sweep -> write.
 #include <algorithm>

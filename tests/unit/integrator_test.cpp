@@ -1,4 +1,4 @@
-// Integrators against closed forms and an independent quadrature (DESIGN.md "Optical model").
+// Integrators against closed forms and an independent quadrature (docs/design.md "Optical model").
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -39,7 +39,7 @@ std::string errorOf(const std::string& json) {
 
 TEST(Scene, FullSceneParses) {
   const Scene s = parse(R"({
-    // comments are allowed, as in DESIGN.md's example
+    // comments are allowed, as in docs/design.md's example
     "mesh": "spx.off",
     "field": "scalar",
     "transfer_function": {"color": [[0.2, 0, 0, 1], [1.0, 1, 0, 0]],
