@@ -12,6 +12,16 @@ find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
+# Open MPI (libopenmpi-dev) for the distributed runtime; everything else builds without it.
+find_package(MPI COMPONENTS CXX QUIET)
+option(VF_MPI "Build the MPI runtime of the distributed renderer (needs MPI)" ${MPI_CXX_FOUND})
+if(VF_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "VF_MPI is ON but no MPI was found (install libopenmpi-dev)")
+endif()
+if(VF_MPI)
+  find_program(VF_MPIEXEC NAMES mpirun mpiexec REQUIRED)
+endif()
+
 if(VF_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()
