@@ -1,5 +1,6 @@
 // `volflow render`: scene -> data -> renderer -> image file(s), with optional run statistics.
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -16,7 +17,9 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "apps/progress_line.h"
 #include "datasets/scene_loader.h"
+#include "datasets/scene_overrides.h"
 #include "engine/atomic_file.h"
 #include "engine/error.h"
 #include "engine/flow_graph.h"
@@ -45,6 +48,8 @@ struct RenderArgs {
   // is set once, so the order only matters for --tiles then --tile-size (the size wins).
   std::vector<std::pair<std::string, std::string>> options;
   std::vector<std::string> extraOptions;  // --option KEY=VALUE
+  SceneOverrides overrides;               // --field, --colormap, --view, ...
+  std::string background;                 // --background, for PNG output
 };
 
 // "512x384" -> (512, 384); the range check is validateImageSize's.
@@ -154,7 +159,12 @@ void runRender(const RenderArgs& args) {
   const std::filesystem::path output = args.output;
   checkWritableImagePath(output);
 
-  Scene scene = args.scene.empty() ? builtInScene() : parseSceneFile(args.scene);
+  std::optional<glm::dvec3> background;
+  if (!args.background.empty()) background = parseBackgroundColor(args.background);
+  Scene scene = args.scene.empty()        ? builtInScene()
+                : isSceneFile(args.scene) ? parseSceneFile(args.scene)
+                                          : dataFileScene(args.scene);
+  applyTransferFunctionOverrides(scene, args.overrides);
   RenderOptions options = scene.render;
   for (const auto& [key, value] : args.options) setRenderOption(options, key, value, kWhere);
   for (const std::string& kv : args.extraOptions) {
@@ -175,7 +185,7 @@ void runRender(const RenderArgs& args) {
   const Stopwatch loadWatch;
   const SceneData data = args.scene.empty() ? loadBuiltInData(scene) : loadSceneData(scene);
   const double loadSeconds = loadWatch.seconds();
-  const Camera camera = sceneCamera(scene, data);
+  const Camera camera = applyCameraOverrides(sceneCamera(scene, data), args.overrides, data.bounds);
   validateCamera(camera, scene.sourceName.c_str());
 
   RunStats setupStats;
@@ -208,9 +218,15 @@ void runRender(const RenderArgs& args) {
         renderer->renderFrame(View(cameras[f], scene.widthPx, scene.heightPx), frameStats[f]);
     renderSeconds[f] = watch.seconds();
   };
+  std::string extension = output.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const bool flatten = background && extension == ".png";
+  ProgressLine progress(frames);
   auto write = [&](std::size_t f) {
     const Stopwatch watch;
-    writeImageFile(images[f], files[f]->temporaryPath());
+    writeImageFile(flatten ? overBackground(images[f], *background) : images[f],
+                   files[f]->temporaryPath());
+    progress.frameDone();
     images[f] = Image();
     writeSeconds[f] = watch.seconds();
     doneAt[f] = wall.seconds();
@@ -228,6 +244,7 @@ void runRender(const RenderArgs& args) {
                    graph, &pipelineStats);
   }
   const double wallSeconds = wall.seconds();
+  progress.finish();
   for (auto& file : files) file->commit();
 
   const double tets = data.mesh ? static_cast<double>(data.mesh->tets.size()) : 0.0;
@@ -290,7 +307,9 @@ void addRenderCommand(CLI::App& root) {
       "render",
       "Render a scene (tetrahedral mesh or volume) to a PNG (8-bit, straight alpha) or EXR "
       "(float, premultiplied). Without a scene, renders the built-in SPX-style scene.");
-  sub->add_option("scene", args->scene, "Scene JSON file (default: the built-in scene)");
+  sub->add_option("scene", args->scene,
+                  "Scene JSON file, or a mesh or volume file to render as it is (default: the "
+                  "built-in scene)");
   sub->add_option("-o,--output", args->output,
                   "Output image, .png or .exr (default volflow.png); with --frames N the files "
                   "are NAME_0000.EXT ... NAME_{N-1}.EXT");
@@ -331,6 +350,19 @@ void addRenderCommand(CLI::App& root) {
                   "partial_table_size=512); repeatable")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  SceneOverrides& o = args->overrides;
+  sub->add_option("--field", o.field, "Point field to render (default: the first)");
+  sub->add_option("--colormap", o.colorMap,
+                  "ParaView colour map: a built-in preset name ('Cool to Warm', 'Viridis "
+                  "(matplotlib)', ...) or a preset .json file ParaView exported");
+  sub->add_option("--opacity", o.opacity,
+                  "Opacity: ramp (0 to 1 over the range) or s:a,s:a,... in the field's units");
+  sub->add_option("--azimuth", o.azimuthDeg, "Turn the camera about view-up by DEG degrees");
+  sub->add_option("--elevation", o.elevationDeg, "Tilt the camera up by DEG degrees");
+  sub->add_option("--zoom", o.zoom, "Zoom by a factor (2: twice as close)");
+  sub->add_option("--view", o.view, "Look along +x|-x|+y|-y|+z|-z, framing the data");
+  sub->add_option("--background", args->background,
+                  "PNG background: white, black, #rrggbb or r,g,b (EXR stays premultiplied)");
   sub->callback([args] { runRender(*args); });
 }
 

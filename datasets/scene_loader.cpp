@@ -6,6 +6,8 @@
 #include <memory>
 #include <numbers>
 #include <string>
+#include <tuple>
+#include <vector>
 
 #include <glm/geometric.hpp>
 
@@ -44,6 +46,31 @@ void checkFileFitsBudget(const std::filesystem::path& path, std::size_t maxBytes
   if (!error) checkMemoryBudget(static_cast<std::size_t>(size), maxBytes, path.string());
 }
 
+// The scene's transfer function over the field's values [lo, hi]: its own nodes or the default,
+// with what its recipe sets (a colour map, opacity, unit distance) put in their place.
+TransferFunction sceneTransferFunction(const Scene& scene, double lo, double hi,
+                                       const Bounds3& bounds) {
+  const TransferFunctionRecipe& recipe = scene.transferFunctionRecipe;
+  TransferFunction base = scene.transferFunction
+                              ? *scene.transferFunction
+                              : TransferFunction::makeDefault(lo, hi, defaultUnitDistance(bounds));
+  if (recipe.empty()) return base;
+  if (recipe.range) std::tie(lo, hi) = *recipe.range;
+  if (!(hi > lo)) hi = lo + 1.0;
+  std::vector<ColorNode> color =
+      recipe.colorMap ? recipe.colorMap->colorNodes(lo, hi) : base.colorNodes();
+  std::vector<OpacityNode> opacity = base.opacityNodes();
+  if (!recipe.opacityNodes.empty()) {
+    opacity = recipe.opacityNodes;
+  } else if (recipe.opacityRamp) {
+    opacity = {{lo, 0.0}, {hi, 1.0}};
+  } else if (recipe.colorMap && !recipe.colorMap->opacity.empty()) {
+    opacity = recipe.colorMap->opacityNodes(lo, hi);
+  }
+  return TransferFunction(std::move(color), std::move(opacity),
+                          recipe.unitDistance.value_or(base.unitDistance()), scene.sourceName);
+}
+
 }  // namespace
 
 SceneData meshSceneData(TetMesh mesh, const Scene& scene) {
@@ -64,12 +91,8 @@ SceneData meshSceneData(TetMesh mesh, const Scene& scene) {
   data.topology = std::make_shared<const MeshTopology>(buildTopology(*shared));
   data.bounds = meshBounds(*shared);
   data.mesh = std::move(shared);
-  if (scene.transferFunction) {
-    data.transferFunction = *scene.transferFunction;
-  } else {
-    const auto [lo, hi] = valueRange(data.scalars->values);
-    data.transferFunction = TransferFunction::makeDefault(lo, hi, defaultUnitDistance(data.bounds));
-  }
+  const auto [lo, hi] = valueRange(data.scalars->values);
+  data.transferFunction = sceneTransferFunction(scene, lo, hi, data.bounds);
   return data;
 }
 
@@ -94,12 +117,8 @@ SceneData loadSceneData(const Scene& scene) {
   SceneData data;
   data.bounds.lo = volume->origin;
   data.bounds.hi = volume->origin + glm::dvec3(glm::max(volume->dims - 1, 0)) * volume->spacing;
-  if (scene.transferFunction) {
-    data.transferFunction = *scene.transferFunction;
-  } else {
-    const auto [lo, hi] = valueRange(volume->voxels);
-    data.transferFunction = TransferFunction::makeDefault(lo, hi, defaultUnitDistance(data.bounds));
-  }
+  const auto [lo, hi] = valueRange(volume->voxels);
+  data.transferFunction = sceneTransferFunction(scene, lo, hi, data.bounds);
   data.volume = std::move(volume);
   return data;
 }

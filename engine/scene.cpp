@@ -8,6 +8,7 @@
 #include <initializer_list>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/error.h"
@@ -39,10 +40,16 @@ class SceneParser {
     if (hasVolume) scene.volumePath = dataPath(root.at("volume"), "volume");
     if (root.contains("field")) scene.field = string(root.at("field"), "field");
     if (root.contains("transfer_function")) {
-      scene.transferFunction = transferFunction(root.at("transfer_function"));
+      const Json& tf = root.at("transfer_function");
+      if (tf.is_object() && (tf.contains("preset") || tf.contains("file"))) {
+        scene.transferFunctionRecipe = transferFunctionRecipe(tf);
+      } else {
+        scene.transferFunction = transferFunction(tf);
+      }
     }
     if (root.contains("camera")) scene.camera = camera(root.at("camera"));
     if (root.contains("image")) image(root.at("image"), scene);
+    if (hasVolume) scene.render.method = MethodKind::Bricks;
     if (root.contains("render")) render(root.at("render"), scene.render);
     return scene;
   }
@@ -156,6 +163,59 @@ class SceneParser {
                                     ? number(j.at("unit_distance"), join(key, "unit_distance"))
                                     : 1.0;
     return TransferFunction(std::move(color), std::move(opacity), unitDistance, source_);
+  }
+
+  // {"preset": NAME} or {"file": PATH, "name": NAME} with optional "range", "opacity" (nodes in
+  // field units, or "ramp") and "unit_distance".
+  TransferFunctionRecipe transferFunctionRecipe(const Json& j) const {
+    const std::string key = "transfer_function";
+    allowOnly(j, key, {"preset", "file", "name", "range", "opacity", "unit_distance"});
+    if (j.contains("preset") && j.contains("file")) {
+      bad(join(key, "file"), "give either 'preset' or 'file', not both");
+    }
+    TransferFunctionRecipe recipe;
+    if (j.contains("preset")) {
+      if (j.contains("name")) bad(join(key, "name"), "only with 'file' (names a preset in it)");
+      const std::string name = string(j.at("preset"), join(key, "preset"));
+      try {
+        recipe.colorMap = builtInColorMap(name);
+      } catch (const DataError& e) {
+        bad(join(key, "preset"), e.what());
+      }
+    } else {
+      const std::filesystem::path path = dataPath(j.at("file"), join(key, "file"));
+      const std::string name = j.contains("name") ? string(j.at("name"), join(key, "name")) : "";
+      recipe.colorMap = readColorMapFile(path, name);
+    }
+    if (j.contains("range")) {
+      const auto range = numbers(j.at("range"), join(key, "range"), 2);
+      if (!(range[0] < range[1])) bad(join(key, "range"), "expected [low, high] with low < high");
+      recipe.range = std::make_pair(range[0], range[1]);
+    }
+    if (j.contains("opacity")) {
+      const std::string k = join(key, "opacity");
+      const Json& opacity = j.at("opacity");
+      if (opacity.is_string()) {
+        if (opacity.get<std::string>() != "ramp")
+          bad(k, "expected \"ramp\" or nodes [[s, a], ...]");
+        recipe.opacityRamp = true;
+      } else {
+        if (!opacity.is_array() || opacity.empty()) {
+          bad(k, "expected \"ramp\" or nodes [[s, a], ...], got " + typeName(opacity));
+        }
+        for (std::size_t i = 0; i < opacity.size(); ++i) {
+          const auto n = numbers(opacity[i], k + "[" + std::to_string(i) + "]", 2);
+          recipe.opacityNodes.push_back({n[0], n[1]});
+        }
+      }
+    }
+    if (j.contains("unit_distance")) {
+      recipe.unitDistance = number(j.at("unit_distance"), join(key, "unit_distance"));
+      if (!(*recipe.unitDistance > 0.0)) {
+        bad(join(key, "unit_distance"), "must be positive and finite");
+      }
+    }
+    return recipe;
   }
 
   Camera camera(const Json& j) const {
