@@ -85,7 +85,8 @@ TEST(Scene, MinimalSceneUsesDefaults) {
   EXPECT_FALSE(s.camera.has_value());
   EXPECT_EQ(s.widthPx, 512);
   EXPECT_EQ(s.heightPx, 512);
-  EXPECT_EQ(s.render.method, RenderOptions().method);
+  // A volume without a method renders with bricks.
+  EXPECT_EQ(s.render.method, MethodKind::Bricks);
   // A transfer function without unit_distance gets VTK's default of 1.
   const Scene t = parse(R"({"mesh": "m.vtu", "transfer_function":
                             {"color": [[0, 1, 1, 1]], "opacity": [[0, 1]]}})");
