@@ -237,11 +237,17 @@ void runRender(const RenderArgs& args) {
     write(0);
   } else {
     // Rendering frame n + 1 overlaps writing frame n; at most three frames are held at once.
-    GraphOptions graph;
-    graph.maxInFlight = 3;
-    runLinearGraph(static_cast<std::size_t>(frames),
-                   {StageSpec{"render", 2, false, render}, StageSpec{"write", 1, true, write}},
-                   graph, &pipelineStats);
+    FlowGraph graph;
+    FlowGraph::SourceOptions frameOptions;
+    frameOptions.maxInFlight = 3;
+    auto frameNumbers = graph.source(
+        static_cast<std::size_t>(frames), [](std::size_t f) { return f; }, frameOptions);
+    auto rendered = graph.map(frameNumbers, "render", 2, [&](std::size_t& f) {
+      render(f);
+      return f;
+    });
+    graph.sink(graph.inOrder(rendered), "write", 1, [&](std::size_t& f) { write(f); });
+    graph.run(&pipelineStats);
   }
   const double wallSeconds = wall.seconds();
   progress.finish();

@@ -1,8 +1,9 @@
 #include "engine/flow_graph.h"
 
+#include <algorithm>
 #include <exception>
 #include <mutex>
-#include <optional>
+#include <stdexcept>
 
 #include <oneapi/tbb/enumerable_thread_specific.h>
 #include <oneapi/tbb/flow_graph.h>
@@ -44,108 +45,327 @@ void tsanRelease() {}
 
 struct ThreadTimes {
   int index = -1;
-  std::vector<double> stageSeconds;
+  std::vector<double> nameSeconds;  // per node name
   double busySeconds = 0;
 };
 
+// A message as the runtime carries it: its number at its source and its typed payload (empty
+// after a body threw).
+struct Envelope {
+  std::size_t item = 0;
+  std::shared_ptr<void> payload;
+};
+
+using EnvelopeNode = flow::function_node<Envelope, Envelope>;
+using SinkNode = flow::function_node<Envelope, flow::continue_msg>;
+using StepNode = flow::continue_node<flow::continue_msg>;
+
+constexpr std::size_t kNoSource = static_cast<std::size_t>(-1);
+
 }  // namespace
 
-void runLinearGraph(std::size_t itemCount, const std::vector<StageSpec>& stages,
-                    const GraphOptions& options, RunStats* stats) {
-  if (itemCount == 0 || stages.empty()) return;
+struct FlowGraph::Impl {
+  struct Source {
+    std::size_t count = 0;
+    std::size_t next = 0;  // read and written by the input node's body only, which is serial
+    std::function<Payload(std::size_t)> make;
+    std::vector<double> itemSeconds;  // element i written only by item i's nodes, one at a time
+    std::unique_ptr<flow::input_node<Envelope>> node;
+    std::unique_ptr<flow::limiter_node<Envelope>> limiter;
+    bool startsAfterSteps = false;
+  };
+  // The sending end of a stream node and the source its messages come from.
+  struct StreamEnd {
+    flow::sender<Envelope>* sender = nullptr;
+    std::size_t source = kNoSource;
+  };
+
+  // The graph outlives its nodes (members are destroyed in reverse order).
   oneapi::tbb::task_group_context context;
-  flow::graph graph(context);
+  flow::graph graph{context};
+  flow::broadcast_node<flow::continue_msg> start{graph};
+  std::vector<std::unique_ptr<Source>> sources;
+  std::vector<std::unique_ptr<flow::graph_node>> nodes;
+  std::vector<StreamEnd> streams;
+  std::vector<StepNode*> steps;
+  std::vector<std::string> names;
+  bool hasSteps = false;
+  bool ran = false;
 
   std::mutex errorMutex;
   std::exception_ptr firstError;
   oneapi::tbb::enumerable_thread_specific<ThreadTimes> times;
-  // Each element is written only by the stages of its own item, which run one after another.
-  const bool recordItems = options.recordItemSeconds && stats != nullptr;
-  std::vector<double> itemSeconds(recordItems ? itemCount : 0, 0.0);
 
-  std::size_t next = 0;
-  flow::input_node<std::size_t> source(graph, [&](oneapi::tbb::flow_control& control) {
-    tsanAcquire();
-    const std::size_t item = next < itemCount ? next++ : itemCount;
-    tsanRelease();
-    if (item == itemCount) control.stop();
-    return item == itemCount ? std::size_t{0} : item;
-  });
-
-  std::vector<std::unique_ptr<flow::function_node<std::size_t, std::size_t>>> nodes;
-  std::vector<std::unique_ptr<flow::sequencer_node<std::size_t>>> sequencers;
-  flow::sender<std::size_t>* tail = &source;
-  std::optional<flow::limiter_node<std::size_t>> limiter;
-  if (options.maxInFlight > 0) {
-    limiter.emplace(graph, options.maxInFlight);
-    flow::make_edge(source, *limiter);
-    tail = &*limiter;
+  std::size_t nameIndex(const std::string& name) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    if (it != names.end()) return static_cast<std::size_t>(it - names.begin());
+    names.push_back(name);
+    return names.size() - 1;
   }
-  for (std::size_t s = 0; s < stages.size(); ++s) {
-    const StageSpec& stage = stages[s];
-    if (stage.inOrder) {
-      sequencers.push_back(std::make_unique<flow::sequencer_node<std::size_t>>(
-          graph, [](const std::size_t& item) { return item; }));
-      flow::make_edge(*tail, *sequencers.back());
-      tail = sequencers.back().get();
+
+  const StreamEnd& stream(std::size_t node) const {
+    if (node >= streams.size() || streams[node].sender == nullptr) {
+      throw std::logic_error("flow graph: not a stream node of this graph");
     }
-    const std::size_t concurrency =
-        stage.concurrency == 0 ? static_cast<std::size_t>(flow::unlimited) : stage.concurrency;
-    nodes.push_back(std::make_unique<flow::function_node<std::size_t, std::size_t>>(
-        graph, concurrency, [&, s](std::size_t item) {
-          tsanAcquire();
-          if (context.is_group_execution_cancelled()) {
-            tsanRelease();
-            return item;
-          }
-          ThreadTimes& local = times.local();
-          if (local.index < 0) {
-            local.index = std::max(0, oneapi::tbb::this_task_arena::current_thread_index());
-            local.stageSeconds.assign(stages.size(), 0.0);
-          }
-          const Stopwatch watch;
-          try {
-            stages[s].body(item);
-          } catch (...) {
-            std::lock_guard lock(errorMutex);
-            if (!firstError) firstError = std::current_exception();
-            context.cancel_group_execution();
-          }
-          const double elapsed = watch.seconds();
-          local.stageSeconds[s] += elapsed;
-          local.busySeconds += elapsed;
-          if (!itemSeconds.empty()) itemSeconds[item] += elapsed;
-          tsanRelease();
-          return item;
-        }));
-    flow::make_edge(*tail, *nodes.back());
-    tail = nodes.back().get();
-  }
-  std::optional<flow::function_node<std::size_t, flow::continue_msg>> done;
-  if (limiter) {
-    done.emplace(graph, flow::unlimited, [](std::size_t) { return flow::continue_msg(); });
-    flow::make_edge(*tail, *done);
-    flow::make_edge(*done, limiter->decrementer());
+    return streams[node];
   }
 
+  std::size_t addStream(flow::sender<Envelope>* sender, std::size_t source) {
+    streams.push_back({sender, source});
+    return streams.size() - 1;
+  }
+
+  // Runs one body, timed; an exception cancels the graph. Returns false when the body did not
+  // complete (the graph is cancelled, or it threw).
+  template <class F>
+  bool runBody(std::size_t name, std::size_t source, std::size_t item, F&& body) {
+    tsanAcquire();
+    if (context.is_group_execution_cancelled()) {
+      tsanRelease();
+      return false;
+    }
+    ThreadTimes& local = times.local();
+    if (local.index < 0) {
+      local.index = std::max(0, oneapi::tbb::this_task_arena::current_thread_index());
+      local.nameSeconds.assign(names.size(), 0.0);
+    }
+    bool completed = true;
+    const Stopwatch watch;
+    try {
+      body();
+    } catch (...) {
+      completed = false;
+      std::lock_guard lock(errorMutex);
+      if (!firstError) firstError = std::current_exception();
+      context.cancel_group_execution();
+    }
+    const double elapsed = watch.seconds();
+    local.nameSeconds[name] += elapsed;
+    local.busySeconds += elapsed;
+    if (source != kNoSource && !sources[source]->itemSeconds.empty()) {
+      sources[source]->itemSeconds[item] += elapsed;
+    }
+    tsanRelease();
+    return completed;
+  }
+
+  // A sink's end: when its source limits the messages in flight, each finished message lets
+  // the next one in.
+  void endOfStream(SinkNode& sink, std::size_t source) {
+    if (source != kNoSource && sources[source]->limiter) {
+      flow::make_edge(sink, sources[source]->limiter->decrementer());
+    }
+  }
+};
+
+FlowGraph::FlowGraph() : impl_(std::make_unique<Impl>()) {}
+
+FlowGraph::~FlowGraph() = default;
+
+FlowGraph::Step FlowGraph::step(std::string name, std::function<void()> body,
+                                const std::vector<Step>& after) {
+  Impl& g = *impl_;
+  const std::size_t id = g.nameIndex(name);
+  auto node = std::make_unique<StepNode>(
+      g.graph, [&g, id, body = std::move(body)](const flow::continue_msg&) {
+        g.runBody(id, kNoSource, 0, body);
+        return flow::continue_msg();
+      });
+  if (after.empty()) {
+    flow::make_edge(g.start, *node);
+  } else {
+    for (const Step& s : after) {
+      if (s.node >= g.steps.size()) throw std::logic_error("flow graph: not a step of this graph");
+      flow::make_edge(*g.steps[s.node], *node);
+    }
+  }
+  g.hasSteps = true;
+  g.steps.push_back(node.get());
+  g.nodes.push_back(std::move(node));
+  return Step{g.steps.size() - 1};
+}
+
+std::size_t FlowGraph::addSource(std::size_t count, std::function<Payload(std::size_t)> make,
+                                 SourceOptions options) {
+  Impl& g = *impl_;
+  const std::size_t sourceId = g.sources.size();
+  g.sources.push_back(std::make_unique<Impl::Source>());
+  Impl::Source& source = *g.sources.back();
+  source.count = count;
+  source.make = std::move(make);
+  if (options.recordItemSeconds) source.itemSeconds.assign(count, 0.0);
+  source.node = std::make_unique<flow::input_node<Envelope>>(
+      g.graph, [&g, &source](oneapi::tbb::flow_control& control) {
+        tsanAcquire();
+        Envelope e;
+        if (source.next == source.count || g.context.is_group_execution_cancelled()) {
+          control.stop();
+        } else {
+          e.item = source.next++;
+          try {
+            e.payload = source.make(e.item);
+          } catch (...) {
+            std::lock_guard lock(g.errorMutex);
+            if (!g.firstError) g.firstError = std::current_exception();
+            g.context.cancel_group_execution();
+          }
+        }
+        tsanRelease();
+        return e;
+      });
+  flow::sender<Envelope>* tail = source.node.get();
+  if (options.maxInFlight > 0) {
+    source.limiter = std::make_unique<flow::limiter_node<Envelope>>(g.graph, options.maxInFlight);
+    flow::make_edge(*source.node, *source.limiter);
+    tail = source.limiter.get();
+  }
+  if (!options.after.empty()) {
+    source.startsAfterSteps = true;
+    auto starter = std::make_unique<StepNode>(g.graph, [&source](const flow::continue_msg&) {
+      source.node->activate();
+      return flow::continue_msg();
+    });
+    for (const Step& s : options.after) {
+      if (s.node >= g.steps.size()) throw std::logic_error("flow graph: not a step of this graph");
+      flow::make_edge(*g.steps[s.node], *starter);
+    }
+    g.nodes.push_back(std::move(starter));
+  }
+  return g.addStream(tail, sourceId);
+}
+
+std::size_t FlowGraph::addNode(std::size_t input, std::string name, std::size_t concurrency,
+                               Transform body) {
+  Impl& g = *impl_;
+  const Impl::StreamEnd in = g.stream(input);
+  const std::size_t id = g.nameIndex(name);
+  const std::size_t source = in.source;
+  auto node = std::make_unique<EnvelopeNode>(
+      g.graph, concurrency == kUnlimited ? static_cast<std::size_t>(flow::unlimited) : concurrency,
+      [&g, id, source, body = std::move(body)](const Envelope& message) {
+        Envelope out{message.item, nullptr};
+        if (message.payload) {
+          g.runBody(id, source, message.item, [&] { out.payload = body(message.payload.get()); });
+        }
+        return out;
+      });
+  flow::make_edge(*in.sender, *node);
+  flow::sender<Envelope>* sender = node.get();
+  g.nodes.push_back(std::move(node));
+  return g.addStream(sender, source);
+}
+
+void FlowGraph::addSink(std::size_t input, std::string name, std::size_t concurrency,
+                        Transform body) {
+  Impl& g = *impl_;
+  const Impl::StreamEnd in = g.stream(input);
+  const std::size_t id = g.nameIndex(name);
+  const std::size_t source = in.source;
+  auto node = std::make_unique<SinkNode>(
+      g.graph, concurrency == kUnlimited ? static_cast<std::size_t>(flow::unlimited) : concurrency,
+      [&g, id, source, body = std::move(body)](const Envelope& message) {
+        if (message.payload) {
+          g.runBody(id, source, message.item, [&] { body(message.payload.get()); });
+        }
+        return flow::continue_msg();
+      });
+  flow::make_edge(*in.sender, *node);
+  g.endOfStream(*node, source);
+  g.nodes.push_back(std::move(node));
+}
+
+std::size_t FlowGraph::addSequencer(std::size_t input) {
+  Impl& g = *impl_;
+  const Impl::StreamEnd in = g.stream(input);
+  auto node = std::make_unique<flow::sequencer_node<Envelope>>(
+      g.graph, [](const Envelope& message) { return message.item; });
+  flow::make_edge(*in.sender, *node);
+  flow::sender<Envelope>* sender = node.get();
+  g.nodes.push_back(std::move(node));
+  return g.addStream(sender, in.source);
+}
+
+void FlowGraph::addLanes(std::size_t input, std::string name, std::size_t lanes, Key laneOf,
+                         Key positionOf, Transform body) {
+  Impl& g = *impl_;
+  const Impl::StreamEnd in = g.stream(input);
+  const std::size_t id = g.nameIndex(name);
+  const std::size_t source = in.source;
+  std::vector<flow::sequencer_node<Envelope>*> sequencers;
+  auto shared = std::make_shared<Transform>(std::move(body));
+  for (std::size_t lane = 0; lane < lanes; ++lane) {
+    auto sequencer = std::make_unique<flow::sequencer_node<Envelope>>(
+        g.graph, [positionOf](const Envelope& message) {
+          tsanAcquire();
+          const std::size_t position = positionOf(message.payload.get());
+          tsanRelease();
+          return position;
+        });
+    auto serial = std::make_unique<SinkNode>(
+        g.graph, flow::serial, [&g, id, source, shared](const Envelope& message) {
+          g.runBody(id, source, message.item, [&] { (*shared)(message.payload.get()); });
+          return flow::continue_msg();
+        });
+    flow::make_edge(*sequencer, *serial);
+    g.endOfStream(*serial, source);
+    sequencers.push_back(sequencer.get());
+    g.nodes.push_back(std::move(sequencer));
+    g.nodes.push_back(std::move(serial));
+  }
+  // Routes each message to its lane; a message without payload (its body threw) goes nowhere,
+  // its lane then waits for it until the cancelled graph drains.
+  auto router = std::make_unique<SinkNode>(
+      g.graph, flow::unlimited,
+      [&g, laneOf = std::move(laneOf),
+       sequencers = std::move(sequencers)](const Envelope& message) {
+        if (!message.payload || g.context.is_group_execution_cancelled()) {
+          return flow::continue_msg();
+        }
+        tsanAcquire();
+        const std::size_t lane = laneOf(message.payload.get());
+        tsanRelease();
+        if (lane >= sequencers.size()) {
+          std::lock_guard lock(g.errorMutex);
+          if (!g.firstError) {
+            g.firstError = std::make_exception_ptr(std::logic_error("flow graph: no such lane"));
+          }
+          g.context.cancel_group_execution();
+          return flow::continue_msg();
+        }
+        sequencers[lane]->try_put(message);
+        return flow::continue_msg();
+      });
+  flow::make_edge(*in.sender, *router);
+  g.nodes.push_back(std::move(router));
+}
+
+void FlowGraph::run(RunStats* stats) {
+  Impl& g = *impl_;
+  if (g.ran) throw std::logic_error("flow graph: a graph runs once");
+  g.ran = true;
   tsanRelease();
-  source.activate();
-  graph.wait_for_all();
+  if (g.hasSteps) g.start.try_put(flow::continue_msg());
+  for (const auto& source : g.sources) {
+    if (!source->startsAfterSteps) source->node->activate();
+  }
+  g.graph.wait_for_all();
   tsanAcquire();
-  if (firstError) std::rethrow_exception(firstError);
+  if (g.firstError) std::rethrow_exception(g.firstError);
 
   if (stats == nullptr) return;
-  for (const ThreadTimes& t : times) {
+  for (const ThreadTimes& t : g.times) {
     if (t.index < 0) continue;
-    for (std::size_t s = 0; s < stages.size(); ++s) stats->add(stages[s].name, t.stageSeconds[s]);
+    for (std::size_t n = 0; n < g.names.size(); ++n) stats->add(g.names[n], t.nameSeconds[n]);
     if (stats->threadBusySeconds.size() <= static_cast<std::size_t>(t.index)) {
       stats->threadBusySeconds.resize(t.index + 1, 0.0);
     }
     stats->threadBusySeconds[t.index] += t.busySeconds;
   }
-  if (!itemSeconds.empty()) {
-    if (stats->workItemSeconds.size() < itemCount) stats->workItemSeconds.resize(itemCount, 0.0);
-    for (std::size_t i = 0; i < itemCount; ++i) stats->workItemSeconds[i] += itemSeconds[i];
+  for (const auto& source : g.sources) {
+    const std::vector<double>& items = source->itemSeconds;
+    if (items.empty()) continue;
+    if (stats->workItemSeconds.size() < items.size()) stats->workItemSeconds.resize(items.size());
+    for (std::size_t i = 0; i < items.size(); ++i) stats->workItemSeconds[i] += items[i];
   }
 }
 

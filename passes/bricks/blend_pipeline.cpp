@@ -26,24 +26,30 @@ inline void overUnder(float* __restrict acc, const float* __restrict src, int n)
 
 }  // namespace
 
+void blendUnder(const SubImage& sub, int y0, int y1, Image& frame) {
+  const int from = std::max(y0, sub.rect.y0);
+  const int to = std::min({y1, frame.height, sub.rect.y1});
+  for (int y = from; y < to; ++y) {
+    overUnder(&frame.at(sub.rect.x0, y).x, &sub.row(y)->x, sub.rect.width());
+  }
+}
+
 Image blendPipeline(const std::vector<const SubImage*>& ordered, int widthPx, int heightPx,
                     RunStats* stats) {
   Image frame(widthPx, heightPx);
   const std::size_t strips = static_cast<std::size_t>((heightPx + kStripRows - 1) / kStripRows);
-  std::vector<StageSpec> stages;
-  stages.reserve(ordered.size());
+  // A strip's message is its first row; one serial stage per sub-image, in order.
+  FlowGraph graph;
+  FlowGraph::Stream<int> flowing =
+      graph.source(strips, [](std::size_t strip) { return static_cast<int>(strip) * kStripRows; });
   for (const SubImage* sub : ordered) {
-    stages.push_back(
-        {"blending", 1, false, [&frame, sub, heightPx](std::size_t strip) {
-           const int y0 = std::max(static_cast<int>(strip) * kStripRows, sub->rect.y0);
-           const int y1 =
-               std::min({static_cast<int>(strip + 1) * kStripRows, heightPx, sub->rect.y1});
-           for (int y = y0; y < y1; ++y) {
-             overUnder(&frame.at(sub->rect.x0, y).x, &sub->row(y)->x, sub->rect.width());
-           }
-         }});
+    flowing = graph.map(flowing, "blending", 1, [&frame, sub](int& y0) {
+      blendUnder(*sub, y0, y0 + kStripRows, frame);
+      return y0;
+    });
   }
-  runLinearGraph(strips, stages, GraphOptions{}, stats);
+  graph.sink(flowing, "blending", 1, [](int&) {});
+  graph.run(stats);
   return frame;
 }
 

@@ -31,11 +31,8 @@ PixelRect unite(const PixelRect& a, const PixelRect& b) {
   return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
 }
 
-// Two buffers per tree level: a node's children write to level + 1, sides 0 and 1.
-using Scratch = std::vector<std::vector<glm::vec4>>;
-
 Patch reduce(const std::vector<const SubImage*>& subs, std::size_t lo, std::size_t hi, int y0,
-             int y1, Scratch& scratch, std::size_t level, std::size_t side) {
+             int y1, BlendTreeScratch& scratch, std::size_t level, std::size_t side) {
   if (hi - lo == 1) {
     const SubImage& s = *subs[lo];
     Patch p;
@@ -75,33 +72,38 @@ Patch reduce(const std::vector<const SubImage*>& subs, std::size_t lo, std::size
 
 }  // namespace
 
+void blendTreeStrip(const std::vector<const SubImage*>& here, int y0, int y1,
+                    BlendTreeScratch& scratch, Image& frame) {
+  if (here.empty()) return;
+  std::size_t levels = 1;
+  while ((std::size_t{1} << levels) < here.size()) ++levels;
+  if (scratch.size() < 2 * (levels + 1)) scratch.resize(2 * (levels + 1));
+  const Patch root = reduce(here, 0, here.size(), y0, y1, scratch, 0, 0);
+  for (int y = root.rect.y0; y < root.rect.y1; ++y) {
+    std::copy_n(root.data + static_cast<std::size_t>(y - root.rect.y0) * root.stride,
+                root.rect.width(), &frame.at(root.rect.x0, y));
+  }
+}
+
 Image blendTree(const std::vector<const SubImage*>& ordered, int widthPx, int heightPx,
                 RunStats* stats) {
   Image frame(widthPx, heightPx);
   if (ordered.empty()) return frame;
-  std::size_t levels = 1;
-  while ((std::size_t{1} << levels) < ordered.size()) ++levels;
-  PerThread<Scratch> scratch([levels] { return Scratch(2 * (levels + 1)); });
+  PerThread<BlendTreeScratch> scratch;
   const std::size_t strips = static_cast<std::size_t>((heightPx + kStripRows - 1) / kStripRows);
-  std::vector<StageSpec> stages;
-  stages.push_back(
-      {"blending", 0, false, [&](std::size_t strip) {
-         const int y0 = static_cast<int>(strip) * kStripRows;
-         const int y1 = std::min(y0 + kStripRows, heightPx);
-         // Sub-images missing this strip are identities of over: leaving them out
-         // changes no value.
-         std::vector<const SubImage*> here;
-         for (const SubImage* s : ordered) {
-           if (s->rect.y0 < y1 && s->rect.y1 > y0) here.push_back(s);
-         }
-         if (here.empty()) return;
-         const Patch root = reduce(here, 0, here.size(), y0, y1, scratch.local(), 0, 0);
-         for (int y = root.rect.y0; y < root.rect.y1; ++y) {
-           std::copy_n(root.data + static_cast<std::size_t>(y - root.rect.y0) * root.stride,
-                       root.rect.width(), &frame.at(root.rect.x0, y));
-         }
-       }});
-  runLinearGraph(strips, stages, GraphOptions{}, stats);
+  FlowGraph graph;
+  auto firstRows =
+      graph.source(strips, [](std::size_t strip) { return static_cast<int>(strip) * kStripRows; });
+  graph.sink(firstRows, "blending", FlowGraph::kUnlimited, [&](int& y0) {
+    const int y1 = std::min(y0 + kStripRows, heightPx);
+    // Sub-images missing this strip are identities of over: leaving them out changes no value.
+    std::vector<const SubImage*> here;
+    for (const SubImage* s : ordered) {
+      if (s->rect.y0 < y1 && s->rect.y1 > y0) here.push_back(s);
+    }
+    blendTreeStrip(here, y0, y1, scratch.local(), frame);
+  });
+  graph.run(stats);
   return frame;
 }
 

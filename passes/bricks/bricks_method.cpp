@@ -1,10 +1,86 @@
 // The bricks method (docs/design.md "The flow graphs", volume frame): brick setup once, then per
-// frame visibility order, brick casting, and pipeline (or tree) blending. See README.md.
+// frame visibility order and one graph in which brick casting feeds pipeline (or tree) blending
+// strip by strip (README.md "The graph").
+#include <algorithm>
+
 #include "engine/error.h"
+#include "engine/flow_graph.h"
+#include "engine/threads.h"
 #include "passes/bricks/bricks_types.h"
 #include "passes/methods.h"
 
 namespace vf {
+namespace {
+
+// A piece of a sub-image: its rows in one strip, the lane that strip blends in, and the piece's
+// place among the strip's pieces front to back.
+struct Piece {
+  detail::SubImage* sub;
+  int strip;
+  std::size_t position;
+};
+
+}  // namespace
+
+namespace detail {
+
+Image renderBricksFrame(const BricksSetup& setup, const View& view, BlendSchedule schedule,
+                        RunStats& stats) {
+  const Stopwatch orderWatch;
+  const std::vector<int> order = visibilityOrder(setup.grid, view);
+  stats.add("visibility_order", orderWatch.seconds());
+
+  std::vector<SubImage> subs = allocateSubImages(setup, view, order, true, stats);
+  Image frame(view.widthPx(), view.heightPx());
+  const int strips = (frame.height + kStripRows - 1) / kStripRows;
+  // Front sub-images first, so that every strip can start blending early.
+  std::vector<Piece> pieces;
+  std::vector<std::vector<const SubImage*>> stripSubs(static_cast<std::size_t>(strips));
+  for (SubImage& sub : subs) {
+    for (int strip = sub.rect.y0 / kStripRows; strip * kStripRows < sub.rect.y1; ++strip) {
+      auto& here = stripSubs[static_cast<std::size_t>(strip)];
+      pieces.push_back({&sub, strip, here.size()});
+      here.push_back(&sub);
+    }
+  }
+
+  PerThread<std::int64_t> samples;
+  PerThread<BlendTreeScratch> treeScratch;
+  FlowGraph graph;
+  auto pending = graph.source(pieces.size(), [&](std::size_t i) { return pieces[i]; });
+  // The sub-image's pixels are written here and read by blending once the lane has the piece.
+  auto cast = graph.map(pending, "brick_casting", FlowGraph::kUnlimited, [&](Piece& piece) {
+    SubImage& sub = *piece.sub;
+    const int y0 = std::max(piece.strip * kStripRows, sub.rect.y0);
+    const int y1 = std::min((piece.strip + 1) * kStripRows, sub.rect.y1);
+    samples.local() += castBrickRows(setup, view, sub, y0, y1);
+    return piece;
+  });
+  graph.orderedLanes(
+      cast, "blending", static_cast<std::size_t>(strips),
+      [](const Piece& piece) { return static_cast<std::size_t>(piece.strip); },
+      [](const Piece& piece) { return piece.position; },
+      [&](Piece& piece) {
+        const int y0 = piece.strip * kStripRows;
+        if (schedule == BlendSchedule::Pipeline) {
+          blendUnder(*piece.sub, y0, y0 + kStripRows, frame);
+          return;
+        }
+        const auto& here = stripSubs[static_cast<std::size_t>(piece.strip)];
+        if (piece.position + 1 < here.size()) return;  // the tree waits for the whole strip
+        blendTreeStrip(here, y0, std::min(y0 + kStripRows, frame.height), treeScratch.local(),
+                       frame);
+      });
+  graph.run(&stats);
+
+  std::int64_t total = 0;
+  samples.forEach([&](std::int64_t n) { total += n; });
+  stats.count("samples", total);
+  return frame;
+}
+
+}  // namespace detail
+
 namespace {
 
 class BricksRenderer final : public Renderer {
@@ -13,18 +89,7 @@ class BricksRenderer final : public Renderer {
       : setup_(std::move(setup)), blend_(blend) {}
 
   Image renderFrame(const View& view, RunStats& stats) const override {
-    Stopwatch orderWatch;
-    const std::vector<int> order = detail::visibilityOrder(setup_.grid, view);
-    stats.add("visibility_order", orderWatch.seconds());
-
-    const std::vector<detail::SubImage> subs = detail::castBricks(setup_, view, order, true, stats);
-
-    std::vector<const detail::SubImage*> ordered;
-    ordered.reserve(subs.size());
-    for (const detail::SubImage& s : subs) ordered.push_back(&s);
-    return blend_ == BlendSchedule::Tree
-               ? detail::blendTree(ordered, view.widthPx(), view.heightPx(), &stats)
-               : detail::blendPipeline(ordered, view.widthPx(), view.heightPx(), &stats);
+    return detail::renderBricksFrame(setup_, view, blend_, stats);
   }
 
  private:

@@ -248,9 +248,17 @@ bool cpuHasAvx2Fma();
 std::int64_t castBrickRows(const BricksSetup& setup, const View& view, SubImage& sub, int y0,
                            int y1);
 
-// cast_brick.cpp. The brick casting pass: allocates and casts the sub-image of every brick in
-// `order` (skipping bricks marked empty when skipEmpty), in parallel over bands of footprint rows.
-// Returns the sub-images in `order`. Adds "brick_casting" time and "samples" etc. to stats.
+// cast_brick.cpp. The sub-images of the bricks in `order` that can show, in that order, their
+// pixels allocated but not cast: bricks marked empty are skipped when skipEmpty, and bricks
+// without footprint left out. Counts "bricks_cast" and "bricks_skipped" into stats.
+std::vector<SubImage> allocateSubImages(const BricksSetup& setup, const View& view,
+                                        const std::vector<int>& order, bool skipEmpty,
+                                        RunStats& stats);
+
+// cast_brick.cpp. The brick casting pass on its own: allocates and casts the sub-image of every
+// brick in `order` (skipping bricks marked empty when skipEmpty), in parallel over bands of
+// footprint rows. Returns the sub-images in `order`. Adds "brick_casting" time and "samples" etc.
+// to stats.
 std::vector<SubImage> castBricks(const BricksSetup& setup, const View& view,
                                  const std::vector<int>& order, bool skipEmpty, RunStats& stats);
 
@@ -263,6 +271,17 @@ inline glm::vec4 over(const glm::vec4& front, const glm::vec4& back) {
 // the sub-image rows it meets stay in the L2 cache while a stage works on them.
 inline constexpr int kStripRows = 8;
 
+// blend_pipeline.cpp. One pipeline stage on one strip: composites the rows [y0, y1) of sub under
+// the same rows of frame.
+void blendUnder(const SubImage& sub, int y0, int y1, Image& frame);
+
+// Two buffers per tree level: a node's children write to level + 1, sides 0 and 1.
+using BlendTreeScratch = std::vector<std::vector<glm::vec4>>;
+// blend_tree.cpp. The rows [y0, y1) of frame as the balanced tree of overs of `here` (the
+// sub-images meeting those rows, front to back); frame rows outside every sub-image are left.
+void blendTreeStrip(const std::vector<const SubImage*>& here, int y0, int y1,
+                    BlendTreeScratch& scratch, Image& frame);
+
 // blend_pipeline.cpp. Strips of the frame flow through one serial stage per sub-image, in the
 // given (front-to-back) order; each stage composites its sub-image under the strip.
 Image blendPipeline(const std::vector<const SubImage*>& ordered, int widthPx, int heightPx,
@@ -271,5 +290,12 @@ Image blendPipeline(const std::vector<const SubImage*>& ordered, int widthPx, in
 // over strips.
 Image blendTree(const std::vector<const SubImage*>& ordered, int widthPx, int heightPx,
                 RunStats* stats);
+
+// bricks_method.cpp. One frame as one graph: the sub-images' rows are cast strip by strip, and
+// each strip blends a sub-image as soon as it and every sub-image in front of it in that strip are
+// cast (`schedule`: through the pipeline's stages, or as the tree once all of them are). The same
+// image, bit for bit, as castBricks followed by blendPipeline or blendTree.
+Image renderBricksFrame(const BricksSetup& setup, const View& view, BlendSchedule schedule,
+                        RunStats& stats);
 
 }  // namespace vf::detail

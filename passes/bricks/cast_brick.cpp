@@ -17,6 +17,7 @@
 
 #include "engine/error.h"
 #include "engine/flow_graph.h"
+#include "engine/threads.h"
 #include "passes/bricks/bricks_types.h"
 
 namespace vf::detail {
@@ -289,8 +290,9 @@ std::int64_t castBrickRows(const BricksSetup& setup, const View& view, SubImage&
   return samples;
 }
 
-std::vector<SubImage> castBricks(const BricksSetup& setup, const View& view,
-                                 const std::vector<int>& order, bool skipEmpty, RunStats& stats) {
+std::vector<SubImage> allocateSubImages(const BricksSetup& setup, const View& view,
+                                        const std::vector<int>& order, bool skipEmpty,
+                                        RunStats& stats) {
   std::vector<SubImage> subs;
   std::int64_t skipped = 0;
   for (int b : order) {
@@ -308,32 +310,37 @@ std::vector<SubImage> castBricks(const BricksSetup& setup, const View& view,
     sub.pixels.reset(new glm::vec4[static_cast<std::size_t>(rect.width()) * rect.height()]);
     subs.push_back(std::move(sub));
   }
+  stats.count("bricks_cast", static_cast<std::int64_t>(subs.size()));
+  stats.count("bricks_skipped", skipped);
+  return subs;
+}
 
-  // Items are bands of footprint rows, so that even one brick keeps every thread busy.
+std::vector<SubImage> castBricks(const BricksSetup& setup, const View& view,
+                                 const std::vector<int>& order, bool skipEmpty, RunStats& stats) {
+  std::vector<SubImage> subs = allocateSubImages(setup, view, order, skipEmpty, stats);
+  // Messages are bands of footprint rows, so that even one brick keeps every thread busy.
   constexpr int kBandRows = 4;
   struct Band {
-    std::size_t sub;
+    SubImage* sub;
     int y0, y1;
   };
   std::vector<Band> bands;
-  for (std::size_t i = 0; i < subs.size(); ++i) {
-    for (int y = subs[i].rect.y0; y < subs[i].rect.y1; y += kBandRows) {
-      bands.push_back({i, y, std::min(y + kBandRows, subs[i].rect.y1)});
+  for (SubImage& sub : subs) {
+    for (int y = sub.rect.y0; y < sub.rect.y1; y += kBandRows) {
+      bands.push_back({&sub, y, std::min(y + kBandRows, sub.rect.y1)});
     }
   }
-  std::vector<std::int64_t> samples(bands.size(), 0);
-  std::vector<StageSpec> stages;
-  stages.push_back({"brick_casting", 0, false, [&](std::size_t item) {
-                      const Band& band = bands[item];
-                      samples[item] = castBrickRows(setup, view, subs[band.sub], band.y0, band.y1);
-                    }});
-  runLinearGraph(bands.size(), stages, GraphOptions{}, &stats);
+  PerThread<std::int64_t> samples;
+  FlowGraph graph;
+  auto pending = graph.source(bands.size(), [&](std::size_t i) { return bands[i]; });
+  graph.sink(pending, "brick_casting", FlowGraph::kUnlimited, [&](Band& band) {
+    samples.local() += castBrickRows(setup, view, *band.sub, band.y0, band.y1);
+  });
+  graph.run(&stats);
 
   std::int64_t total = 0;
-  for (std::int64_t n : samples) total += n;
+  samples.forEach([&](std::int64_t n) { total += n; });
   stats.count("samples", total);
-  stats.count("bricks_cast", static_cast<std::int64_t>(subs.size()));
-  stats.count("bricks_skipped", skipped);
   return subs;
 }
 

@@ -26,14 +26,15 @@ class RaycastRenderer final : public Renderer {
     const double stopAlpha = std::min(options_.earlyTerminationAlpha, 1.0 - kOpaqueTransmittance);
 
     PerThread<detail::RaycastCounts> counts;
-    std::vector<StageSpec> stages;
-    stages.push_back(StageSpec{"raycast_tiles", 0, false, [&](std::size_t item) {
-                                 detail::castTile(*scene_, view, tiles[item], stopAlpha, image,
-                                                  scratch_.local(), counts.local());
-                               }});
-    GraphOptions graphOptions;
-    graphOptions.recordItemSeconds = true;
-    runLinearGraph(tiles.size(), stages, graphOptions, &stats);
+    FlowGraph graph;
+    FlowGraph::SourceOptions tileOptions;
+    tileOptions.recordItemSeconds = true;
+    auto tileRects = graph.source(
+        tiles.size(), [&](std::size_t t) { return tiles[t]; }, tileOptions);
+    graph.sink(tileRects, "raycast_tiles", FlowGraph::kUnlimited, [&](detail::PixelRect& tile) {
+      detail::castTile(*scene_, view, tile, stopAlpha, image, scratch_.local(), counts.local());
+    });
+    graph.run(&stats);
 
     int64_t rays = 0, intersections = 0, segments = 0;
     counts.forEach([&](const detail::RaycastCounts& s) {

@@ -150,7 +150,7 @@ class Setup {
  public:
   Setup(const FaceSetupInput& in, FrameSetup& out) : in_(in), out_(out), rays_(in.view) {}
 
-  void run() {
+  void vertexDepths() {
     const std::size_t nv = in_.mesh.vertexCount();
     const std::size_t nf = in_.topology.faces.size();
     out_.perspective = !in_.view.parallel();
@@ -161,12 +161,20 @@ class Setup {
     resizeReusing(out_.screenX, nv);
     resizeReusing(out_.screenY, nv);
     resizeReusing(out_.vertexKey, nv);
+    // Every face's entries are written by faceGeometry and faceKeys, which run side by side.
+    resizeReusing(out_.rects, nf);
+    resizeReusing(out_.rasters, nf);
+    resizeReusing(out_.sweepKey, nf);
+    out_.polygons.clear();
+    out_.pseudoCell.clear();
 
     const double maxDepth = oneapi::tbb::parallel_reduce(
         oneapi::tbb::blocked_range<std::size_t>(0, nv, 4096), 0.0,
         [&](const oneapi::tbb::blocked_range<std::size_t>& r, double m) {
           for (std::size_t v = r.begin(); v < r.end(); ++v) {
             depth_[v] = in_.view.depth(glm::dvec3(in_.mesh.positions[v]));
+            out_.vertexKey[v] =
+                vertexSortKey(static_cast<float>(depth_[v]), static_cast<int32_t>(v));
             m = std::max(m, std::fabs(depth_[v]));
           }
           return m;
@@ -176,13 +184,15 @@ class Setup {
     if (out_.perspective) near_ = std::max(near_, kPerspectiveNearFraction * maxDepth);
     if (!(near_ > 0.0) && out_.perspective) near_ = std::numeric_limits<double>::min();
     out_.nearDepth = near_;
+  }
 
-    const bool anyBehind = oneapi::tbb::parallel_reduce(
+  void vertexProjection() {
+    const std::size_t nv = in_.mesh.vertexCount();
+    anyBehind_ = oneapi::tbb::parallel_reduce(
         oneapi::tbb::blocked_range<std::size_t>(0, nv, 4096), false,
         [&](const oneapi::tbb::blocked_range<std::size_t>& r, bool any) {
           for (std::size_t v = r.begin(); v < r.end(); ++v) {
             const double z = depth_[v];
-            out_.vertexKey[v] = vertexSortKey(static_cast<float>(z), static_cast<int32_t>(v));
             if (z >= near_ || !out_.perspective) {
               const glm::dvec2 s = in_.view.project(glm::dvec3(in_.mesh.positions[v]));
               out_.screenX[v] = s.x;
@@ -195,9 +205,12 @@ class Setup {
           return any;
         },
         [](bool x, bool y) { return x || y; });
+  }
 
-    // The sweep order of the vertices, (float depth, id), as ranks from 1 (0 is kept for the
-    // pseudo-faces, which come first): a face's sweep key is its nearest vertex's rank.
+  // The sweep order of the vertices, (float depth, id), as ranks from 1 (0 is kept for the
+  // pseudo-faces, which come first): a face's sweep key is its nearest vertex's rank.
+  void vertexRanks() {
+    const std::size_t nv = in_.mesh.vertexCount();
     resizeReusing(sortedKeys_, nv);
     std::copy(out_.vertexKey.begin(), out_.vertexKey.end(), sortedKeys_.begin());
     oneapi::tbb::parallel_sort(sortedKeys_.begin(), sortedKeys_.end());
@@ -208,25 +221,39 @@ class Setup {
       out_.vertexRank[sortedKeys_[k] & 0xffffffffu] = static_cast<uint32_t>(k + 1);
       out_.rankDepth[k + 1] = sortKeyDepth(sortedKeys_[k]);
     });
+  }
 
-    // Every face's entries are written by setupFace.
-    resizeReusing(out_.rects, nf);
-    resizeReusing(out_.rasters, nf);
-    resizeReusing(out_.sweepKey, nf);
-    out_.polygons.clear();
-    out_.pseudoCell.clear();
-    std::vector<uint8_t> clipped(anyBehind ? nf : 0, 0);
+  void faceGeometry() {
+    const std::size_t nf = in_.topology.faces.size();
+    clipped_.assign(anyBehind_ ? nf : 0, 0);
     oneapi::tbb::parallel_for(oneapi::tbb::blocked_range<std::size_t>(0, nf, 1024),
                               [&](const oneapi::tbb::blocked_range<std::size_t>& r) {
                                 for (std::size_t f = r.begin(); f < r.end(); ++f) {
-                                  if (!setupFace(f)) clipped[f] = 1;
+                                  if (!setupFace(f)) clipped_[f] = 1;
                                 }
                               });
-    if (!anyBehind) return;
-    // Faces and cells cut by the near plane are few (a surface's worth); handled serially so that
-    // polygon and pseudo-face ids are deterministic.
+  }
+
+  void faceKeys() {
+    const std::size_t nf = in_.topology.faces.size();
+    oneapi::tbb::parallel_for(oneapi::tbb::blocked_range<std::size_t>(0, nf, 4096),
+                              [&](const oneapi::tbb::blocked_range<std::size_t>& r) {
+                                for (std::size_t f = r.begin(); f < r.end(); ++f) {
+                                  const TriFace& tri = in_.topology.faces[f];
+                                  out_.sweepKey[f] =
+                                      std::min({out_.vertexRank[tri[0]], out_.vertexRank[tri[1]],
+                                                out_.vertexRank[tri[2]]});
+                                }
+                              });
+  }
+
+  // Faces and cells cut by the near plane are few (a surface's worth); handled serially so that
+  // polygon and pseudo-face ids are deterministic.
+  void nearPlane() {
+    if (!anyBehind_) return;
+    const std::size_t nf = in_.topology.faces.size();
     for (std::size_t f = 0; f < nf; ++f) {
-      if (clipped[f]) setupClippedFace(f);
+      if (clipped_[f]) setupClippedFace(f);
     }
     setupPseudoFaces();
   }
@@ -235,13 +262,8 @@ class Setup {
   // Returns false when the face needs near-plane clipping.
   bool setupFace(std::size_t f) {
     const TriFace& tri = in_.topology.faces[f];
-    uint32_t key = out_.vertexRank[tri[0]];
     int behind = 0;
-    for (int k = 0; k < 3; ++k) {
-      key = std::min(key, out_.vertexRank[tri[k]]);
-      behind += depth_[tri[k]] < near_ ? 1 : 0;
-    }
-    out_.sweepKey[f] = key;
+    for (int k = 0; k < 3; ++k) behind += depth_[tri[k]] < near_ ? 1 : 0;
     out_.rects[f] = kEmptyRect;
     if (behind == 3 || in_.walk.faceCells[f][0] < 0) return true;
     if (behind > 0) return false;
@@ -489,6 +511,8 @@ class Setup {
   std::vector<double>& depth_ = out_.vertexDepth;
   std::vector<uint64_t>& sortedKeys_ = out_.sortedVertexKeys;
   double near_ = 0;
+  bool anyBehind_ = false;
+  std::vector<uint8_t> clipped_;  // per face when anyBehind_: 1 when it needs near-plane clipping
 };
 
 }  // namespace
@@ -518,8 +542,30 @@ int exactOrientSign(double ax, double ay, double bx, double by, double cx, doubl
   return e[n - 1] > 0 ? 1 : -1;
 }
 
-void runFaceSetup(const FaceSetupInput& input, FrameSetup& out) {
-  Setup(input, out).run();
+struct FaceSetup::Impl : Setup {
+  using Setup::Setup;
+};
+
+FaceSetup::FaceSetup(const FaceSetupInput& input, FrameSetup& out)
+    : impl_(std::make_unique<Impl>(input, out)) {}
+FaceSetup::~FaceSetup() = default;
+void FaceSetup::vertexDepths() {
+  impl_->vertexDepths();
+}
+void FaceSetup::vertexProjection() {
+  impl_->vertexProjection();
+}
+void FaceSetup::vertexRanks() {
+  impl_->vertexRanks();
+}
+void FaceSetup::faceGeometry() {
+  impl_->faceGeometry();
+}
+void FaceSetup::faceKeys() {
+  impl_->faceKeys();
+}
+void FaceSetup::nearPlane() {
+  impl_->nearPlane();
 }
 
 }  // namespace vf::detail

@@ -1,6 +1,6 @@
 // Wiring of the tile-parallel ZSWEEP (docs/design.md "The flow graphs", tetrahedral frame): the
-// spatial index is built once; each frame runs face setup in parallel over faces, then a linear
-// flow graph over tiles taken dynamically by the workers: query -> sweep -> write.
+// spatial index is built once; each frame is one flow graph: face setup's steps, then the tiles,
+// taken dynamically by the workers, through query -> sweep -> write (README.md "The graph").
 #include <algorithm>
 #include <memory>
 #include <mutex>
@@ -77,6 +77,16 @@ class TileBuffers {
   std::vector<std::vector<glm::vec4>*> free_;
 };
 
+// The tile graph's messages after the query and after the sweep.
+struct QueriedTile {
+  TileRect rect;
+  std::vector<SweepItem> order;  // the tile's faces in sweep order
+};
+struct SweptTile {
+  TileRect rect;
+  std::vector<glm::vec4>* pixels;  // premultiplied RGBA, row by row, from TileBuffers
+};
+
 class ZSweepRenderer final : public Renderer {
  public:
   ZSweepRenderer(const SceneData& data, const RenderOptions& options, RunStats& setupStats)
@@ -123,18 +133,14 @@ class ZSweepRenderer final : public Renderer {
 
   Image renderFrame(const View& view, RunStats& stats) const override {
     const Stopwatch frameWatch;
-    const Stopwatch setupWatch;
     const SpareSetup spare(*this);
     detail::FrameSetup& setup = *spare.setup;
-    detail::runFaceSetup(
-        detail::FaceSetupInput{*data_.mesh, *data_.topology, data_.scalars->values, view, walk_},
-        setup);
-    stats.add("face_setup", setupWatch.seconds());
+    const detail::FaceSetupInput setupInput{*data_.mesh, *data_.topology, data_.scalars->values,
+                                            view, walk_};
+    detail::FaceSetup faceSetup(setupInput, setup);
 
     const std::vector<TileRect> tiles = makeTiles(view.widthPx(), view.heightPx(), options_);
     TileBuffers buffers;
-    std::vector<std::vector<glm::vec4>*> tileOutput(tiles.size(), nullptr);
-    std::vector<std::vector<SweepItem>> orders(tiles.size());
     PerThread<SweepCounters> counters;
     // Every pixel is written by its tile; huge pages spare a frame-sized run of page faults.
     Image image;
@@ -145,26 +151,45 @@ class ZSweepRenderer final : public Renderer {
     const detail::TileContext context{
         setup,   *data_.mesh,  *data_.topology,           walk_,       view,
         *index_, *integrator_, options_.earlyCompositing, vectorSpans_};
-    std::vector<StageSpec> stages;
-    stages.push_back({"query", 0, false, [&](std::size_t t) {
-                        detail::queryTile(context, tiles[t], scratch_.local(), counters.local(),
-                                          orders[t]);
-                      }});
-    stages.push_back({"sweep", 0, false, [&](std::size_t t) {
-                        tileOutput[t] = buffers.acquire(tiles[t].pixels());
-                        detail::sweepTile(context, tiles[t], orders[t], scratch_.local(),
-                                          counters.local(), *tileOutput[t]);
-                        std::vector<SweepItem>().swap(orders[t]);
-                      }});
-    stages.push_back({"write", 0, false, [&](std::size_t t) {
-                        detail::writeTile(tiles[t], *tileOutput[t], image);
-                        buffers.release(tileOutput[t]);
-                      }});
+
+    // Face setup's steps, then the tiles: query -> sweep -> write, each tile's state in its
+    // message.
+    FlowGraph graph;
+    const auto step = [&](void (detail::FaceSetup::*part)(),
+                          const std::vector<FlowGraph::Step>& after) {
+      return graph.step(
+          "face_setup", [&faceSetup, part] { (faceSetup.*part)(); }, after);
+    };
+    const FlowGraph::Step depths = step(&detail::FaceSetup::vertexDepths, {});
+    const FlowGraph::Step projection = step(&detail::FaceSetup::vertexProjection, {depths});
+    const FlowGraph::Step ranks = step(&detail::FaceSetup::vertexRanks, {depths});
+    const FlowGraph::Step geometry = step(&detail::FaceSetup::faceGeometry, {projection});
+    const FlowGraph::Step keys = step(&detail::FaceSetup::faceKeys, {ranks});
+    const FlowGraph::Step nearPlane = step(&detail::FaceSetup::nearPlane, {geometry, keys});
+
+    FlowGraph::SourceOptions tileOptions;
+    tileOptions.after = {nearPlane};
     // A few tiles per worker in flight keep every worker busy and bound the per-tile buffers.
-    GraphOptions graphOptions;
-    graphOptions.maxInFlight = static_cast<std::size_t>(4 * maxConcurrency());
-    graphOptions.recordItemSeconds = true;  // per-tile costs, for the bench's scheduling study
-    runLinearGraph(tiles.size(), stages, graphOptions, &stats);
+    tileOptions.maxInFlight = static_cast<std::size_t>(4 * maxConcurrency());
+    tileOptions.recordItemSeconds = true;  // per-tile costs, for the bench's scheduling study
+    auto tileRects = graph.source(
+        tiles.size(), [&](std::size_t t) { return tiles[t]; }, tileOptions);
+    auto queried = graph.map(tileRects, "query", FlowGraph::kUnlimited, [&](TileRect& tile) {
+      QueriedTile out{tile, {}};
+      detail::queryTile(context, tile, scratch_.local(), counters.local(), out.order);
+      return out;
+    });
+    auto swept = graph.map(queried, "sweep", FlowGraph::kUnlimited, [&](QueriedTile& tile) {
+      SweptTile out{tile.rect, buffers.acquire(tile.rect.pixels())};
+      detail::sweepTile(context, tile.rect, tile.order, scratch_.local(), counters.local(),
+                        *out.pixels);
+      return out;
+    });
+    graph.sink(swept, "write", FlowGraph::kUnlimited, [&](SweptTile& tile) {
+      detail::writeTile(tile.rect, *tile.pixels, image);
+      buffers.release(tile.pixels);
+    });
+    graph.run(&stats);
 
     SweepCounters total;
     counters.forEach([&](const SweepCounters& c) {

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -124,8 +125,28 @@ struct FaceSetupInput {
   const WalkCells& walk;
 };
 
-// Fills `out`, reusing its storage from an earlier frame.
-void runFaceSetup(const FaceSetupInput& input, FrameSetup& out);
+// Face setup as the frame graph's steps (face_setup.cpp); they fill `out`, reusing its storage
+// from an earlier frame. Each reads what the steps before it wrote: vertexDepths first (view
+// depths, near depth, sort keys); then vertexProjection and vertexRanks, independent of each
+// other; faceGeometry (screen bounds, interpolation) after vertexProjection, faceKeys (sweep keys)
+// after vertexRanks; nearPlane (clipped faces and pseudo-faces, serial) after both.
+class FaceSetup {
+ public:
+  FaceSetup(const FaceSetupInput& input, FrameSetup& out);
+  ~FaceSetup();
+  FaceSetup(const FaceSetup&) = delete;
+  FaceSetup& operator=(const FaceSetup&) = delete;
+  void vertexDepths();
+  void vertexProjection();
+  void vertexRanks();
+  void faceGeometry();
+  void faceKeys();
+  void nearPlane();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // One face in a tile's sweep order.
 struct SweepItem {

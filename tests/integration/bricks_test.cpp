@@ -18,6 +18,7 @@
 #include "datasets/volume_io.h"
 #include "engine/error.h"
 #include "engine/render_options.h"
+#include "engine/threads.h"
 #include "passes/bricks/bricks_types.h"
 #include "passes/methods.h"
 #include "tests/support/test_support.h"
@@ -261,6 +262,40 @@ TEST_P(BricksKernels, PipelineAndTreeBlendingAgree) {
         maxAbsDiff(render(data, pipeline, camera, 40, 32), render(data, tree, camera, 40, 32)),
         kRegroupTolerance)
         << name;
+  }
+}
+
+// The frame graph blends a strip's pieces as they are cast; the arithmetic per pixel is the same
+// sequence of overs as casting every brick first and blending afterwards.
+TEST_P(BricksKernels, FrameGraphEqualsCastingThenBlendingBitForBit) {
+  const SceneData data = marschnerLobb(33);
+  for (const int threads : {1, 2}) {
+    const ThreadLimit limit(threads);
+    for (const auto& [name, camera] : testViews(data.bounds)) {
+      for (const glm::ivec3 g : {glm::ivec3(1, 1, 1), glm::ivec3(3, 2, 5), glm::ivec3(8, 8, 8)}) {
+        for (const BlendSchedule schedule : {BlendSchedule::Pipeline, BlendSchedule::Tree}) {
+          detail::BricksSetup setup = detail::makeBricksSetup(*data.volume, data.transferFunction,
+                                                              bricksOptions(g.x, g.y, g.z));
+          setup.vectorKernel = vector();
+          const View view(camera, 40, 32);
+          RunStats graphStats, passStats;
+          const Image overlapped = detail::renderBricksFrame(setup, view, schedule, graphStats);
+          const auto subs = detail::castBricks(
+              setup, view, detail::visibilityOrder(setup.grid, view), true, passStats);
+          std::vector<const detail::SubImage*> ordered;
+          for (const auto& sub : subs) ordered.push_back(&sub);
+          const Image barrier = schedule == BlendSchedule::Tree
+                                    ? detail::blendTree(ordered, 40, 32, nullptr)
+                                    : detail::blendPipeline(ordered, 40, 32, nullptr);
+          const std::string where = name + ", bricks " + std::to_string(g.x) + "x" +
+                                    std::to_string(g.y) + "x" + std::to_string(g.z) + ", " +
+                                    toString(schedule) + ", threads " + std::to_string(threads);
+          EXPECT_EQ(maxAbsDiff(overlapped, barrier), 0.0) << where;
+          EXPECT_EQ(graphStats.counts["samples"], passStats.counts["samples"]) << where;
+          EXPECT_EQ(graphStats.counts["bricks_cast"], passStats.counts["bricks_cast"]) << where;
+        }
+      }
+    }
   }
 }
 
