@@ -21,6 +21,7 @@
 #include <set>
 #include <sstream>
 #include <thread>
+#include <variant>
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
@@ -37,6 +38,7 @@
 #include "engine/scene.h"
 #include "engine/stats.h"
 #include "engine/threads.h"
+#include "passes/render_methods.h"
 
 extern char** environ;
 
@@ -268,41 +270,11 @@ LoadedScene loadScene(const SceneSpec& spec, std::size_t index) {
   return s;
 }
 
-const char* bvhQualityName(BvhQuality q) {
-  switch (q) {
-    case BvhQuality::Low:
-      return "low";
-    case BvhQuality::Medium:
-      return "medium";
-    case BvhQuality::High:
-      return "high";
+Record optionsRecord(const RenderOptions& options) {
+  Record r = Record::object();
+  for (const auto& [key, value] : renderOptionValues(options)) {
+    std::visit([&r, &key](const auto& v) { r[key] = v; }, value);
   }
-  return "?";
-}
-
-Record optionsRecord(const RenderOptions& o) {
-  Record r;
-  r["method"] = toString(o.method);
-  r["index"] = toString(o.index);
-  r["integrator"] = toString(o.integrator.kind);
-  r["tiles"] = std::to_string(o.tilesX) + "x" + std::to_string(o.tilesY);
-  r["tile_size"] = o.tileSizePx;
-  r["threads"] = o.threads;
-  r["early_compositing"] = o.earlyCompositing;
-  r["skip_transparent"] = o.skipTransparentCells;
-  r["transparent_error"] = o.transparentError;
-  r["early_termination"] = o.earlyTerminationAlpha;
-  r["bricks"] =
-      std::to_string(o.bricksX) + "x" + std::to_string(o.bricksY) + "x" + std::to_string(o.bricksZ);
-  r["step"] = o.stepVoxels;
-  r["blend"] = toString(o.blend);
-  r["bvh_quality"] = bvhQualityName(o.bvhQuality);
-  r["octree_leaf_capacity"] = o.octree.leafCapacity;
-  r["octree_max_depth"] = o.octree.maxDepth;
-  r["partial_table_size"] = o.integrator.partialTableSize;
-  r["preintegrated_table_size"] = o.integrator.preintegratedTableSize;
-  r["brick_halo"] = o.brickHalo;
-  r["vector_spans"] = o.vectorSpans;
   return r;
 }
 
@@ -501,7 +473,7 @@ Record runPeerPoint(Record r, const BenchConfig& config, const BenchPoint& p,
     request.repeats = p.repeats;
     if (scene.data.volume) {
       const glm::dvec3 sp = scene.data.volume->spacing;
-      request.sampleDistance = options.stepVoxels * std::min({sp.x, sp.y, sp.z});
+      request.sampleDistance = options.bricks.stepVoxels * std::min({sp.x, sp.y, sp.z});
     }
     Record params = optionsRecord(options);
     params["method"] = request.peer;

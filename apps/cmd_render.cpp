@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include <glm/geometric.hpp>
@@ -29,6 +30,7 @@
 #include "engine/scene.h"
 #include "engine/stats.h"
 #include "engine/threads.h"
+#include "passes/render_methods.h"
 
 namespace vf::app {
 namespace {
@@ -102,26 +104,12 @@ Json statsJson(const RunStats& s) {
   return j;
 }
 
-Json optionsJson(const RenderOptions& o) {
-  Json j;
-  j["method"] = toString(o.method);
-  j["index"] = toString(o.index);
-  j["integrator"] = toString(o.integrator.kind);
-  j["partial_table_size"] = o.integrator.partialTableSize;
-  j["preintegrated_table_size"] = o.integrator.preintegratedTableSize;
-  j["tiles"] = std::to_string(o.tilesX) + "x" + std::to_string(o.tilesY);
-  j["tile_size"] = o.tileSizePx;
-  j["threads"] = o.threads;
-  j["early_compositing"] = o.earlyCompositing;
-  j["skip_transparent"] = o.skipTransparentCells;
-  j["transparent_error"] = o.transparentError;
-  j["early_termination"] = o.earlyTerminationAlpha;
-  j["bricks"] =
-      std::to_string(o.bricksX) + "x" + std::to_string(o.bricksY) + "x" + std::to_string(o.bricksZ);
-  j["step"] = o.stepVoxels;
-  j["blend"] = toString(o.blend);
-  j["octree_leaf_capacity"] = o.octree.leafCapacity;
-  j["octree_max_depth"] = o.octree.maxDepth;
+// Every option of the table, set or default, with its JSON type.
+Json optionsJson(const RenderOptions& options) {
+  Json j = Json::object();
+  for (const auto& [key, value] : renderOptionValues(options)) {
+    std::visit([&j, &key](const auto& v) { j[key] = v; }, value);
+  }
   return j;
 }
 
@@ -324,36 +312,22 @@ void addRenderCommand(CLI::App& root) {
   sub->add_option("--frames", args->frames, "Render N frames orbiting the focal point");
   sub->add_option("--orbit", args->orbitDeg,
                   "Degrees the N frames turn about view_up in total (default 360)");
-  struct Flag {
-    const char* flag;
-    const char* key;
-    const char* help;
-  };
-  static const Flag kFlags[] = {
-      {"--method", "method", "zsweep | reference | raycast | bricks"},
-      {"--index", "index", "Spatial index: octree | bvh | none"},
-      {"--tiles", "tiles", "Tile grid, e.g. 16x16"},
-      {"--tile-size", "tile_size", "Square tiles of N pixels (overrides --tiles)"},
-      {"--threads", "threads", "Worker threads (0: all cores)"},
-      {"--integrator", "integrator", "exact | partial | preintegrated | midpoint"},
-      {"--early-compositing", "early_compositing", "on | off"},
-      {"--skip-transparent", "skip_transparent",
-       "on | off: ZSWEEP leaves out cells the transfer function makes transparent"},
-      {"--bricks", "bricks", "Brick grid for volumes, e.g. 2x2x2"},
-      {"--step", "step", "Volume sample step in voxels"},
-      {"--blend", "blend", "Brick blending schedule: pipeline | tree"},
-      {"--max-memory", "max_memory",
-       "Memory limit, e.g. 2G or 512M: loading and rendering refuse to need more"},
-  };
-  for (const Flag& f : kFlags) {
-    const std::string key = f.key;
+  // The flags and the --option keys come from the one option table (engine/render_options.h).
+  std::string otherKeys;
+  for (const OptionSpec& spec : renderOptionTable()) {
+    const std::string key = spec.key;
+    if (spec.flag == nullptr) {
+      otherKeys += "\n  " + key + ": " + optionHelp(spec);
+      continue;
+    }
     sub->add_option_function<std::string>(
-        f.flag, [args, key](const std::string& value) { args->options.emplace_back(key, value); },
-        f.help);
+        spec.flag,
+        [args, key](const std::string& value) { args->options.emplace_back(key, value); },
+        optionHelp(spec));
   }
-  sub->add_option("--option", args->extraOptions,
-                  "Any other render option as KEY=VALUE (e.g. early_termination=0.99, "
-                  "partial_table_size=512); repeatable")
+  sub->add_option(
+         "--option", args->extraOptions,
+         "Any render option as KEY=VALUE (repeatable); besides the flags' keys:" + otherKeys)
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   SceneOverrides& o = args->overrides;

@@ -22,6 +22,7 @@
 #include "engine/renderer.h"
 #include "engine/threads.h"
 #include "passes/bricks/bricks_types.h"
+#include "passes/render_methods.h"
 
 namespace vf {
 namespace {
@@ -50,7 +51,7 @@ void BM_BrickCasting(benchmark::State& state) {
   const bool skip = state.range(2) != 0;
   const double unitVoxels = static_cast<double>(state.range(3));
   const Volume volume = makeMarschnerLobbVolume(kVolumeSide);
-  RenderOptions options;
+  BrickOptions options;
   options.bricksX = options.bricksY = options.bricksZ = bricks;
   options.stepVoxels = 1.0;
   const detail::BricksSetup setup = detail::makeBricksSetup(
@@ -183,8 +184,8 @@ void BM_Orbit(benchmark::State& state) {
   data.volume = std::make_shared<const Volume>(std::move(volume));
   RenderOptions options;
   options.method = MethodKind::Bricks;
-  options.bricksX = options.bricksY = options.bricksZ = bricks;
-  options.stepVoxels = 1.0;
+  options.bricks.bricksX = options.bricks.bricksY = options.bricks.bricksZ = bricks;
+  options.bricks.stepVoxels = 1.0;
   RunStats setupStats;
   const auto renderer = makeRenderer(data, options, setupStats);
   const Camera start = frameBounds(data.bounds);

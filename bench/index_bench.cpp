@@ -34,6 +34,7 @@
 #include "engine/renderer.h"
 #include "engine/spatial_index.h"
 #include "engine/threads.h"
+#include "passes/render_methods.h"
 
 namespace vf {
 namespace {
@@ -79,9 +80,9 @@ const std::array<IndexChoice, 5> kIndexes{{{"octree", IndexKind::Octree, BvhQual
 
 RenderOptions optionsFor(const IndexChoice& choice, int grid) {
   RenderOptions options;
-  options.index = choice.kind;
-  options.bvhQuality = choice.quality;
-  options.tilesX = options.tilesY = grid;
+  options.index.kind = choice.kind;
+  options.index.bvhQuality = choice.quality;
+  options.tiles.tilesX = options.tiles.tilesY = grid;
   return options;
 }
 
@@ -197,7 +198,7 @@ struct Workspace {
     std::unique_ptr<SpatialIndex>& slot = indexes[mesh + "/" + choice.name];
     if (!slot) {
       const SceneData& data = *meshes.at(mesh);
-      slot = makeSpatialIndex(*data.mesh, *data.topology, optionsFor(choice, 16));
+      slot = makeSpatialIndex(*data.mesh, *data.topology, optionsFor(choice, 16).index);
     }
     return *slot;
   }
@@ -208,7 +209,7 @@ void buildBenchmark(benchmark::State& state, Workspace& ws, const std::string& m
   const SceneData& data = *ws.meshes.at(mesh);
   IndexStats stats;
   for (auto _ : state) {
-    const auto index = makeSpatialIndex(*data.mesh, *data.topology, optionsFor(choice, 16));
+    const auto index = makeSpatialIndex(*data.mesh, *data.topology, optionsFor(choice, 16).index);
     stats = index->stats();
     benchmark::DoNotOptimize(index.get());
   }

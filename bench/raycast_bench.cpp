@@ -23,6 +23,7 @@
 #include "datasets/mesh_io.h"
 #include "engine/renderer.h"
 #include "engine/threads.h"
+#include "passes/render_methods.h"
 
 namespace vf {
 namespace {
@@ -58,7 +59,7 @@ void frameBenchmark(benchmark::State& state, Datasets& datasets, const Point& p)
   RenderOptions options;
   options.method = MethodKind::Raycast;
   options.integrator.kind = p.integrator;
-  options.bvhQuality = p.quality;
+  options.index.bvhQuality = p.quality;
   RunStats setup;
   const auto renderer = makeRenderer(data, options, setup);
   const View view(frameBounds(data.bounds), p.sizePx, p.sizePx);

@@ -26,6 +26,7 @@
 #include "engine/renderer.h"
 #include "engine/scene.h"
 #include "engine/threads.h"
+#include "passes/render_methods.h"
 
 namespace vf {
 namespace {
@@ -61,8 +62,8 @@ void frameBenchmark(benchmark::State& state, Datasets& datasets, int levels, int
   if (sceneTf) data.transferFunction = sceneTransferFunction();
   const ThreadLimit limit(threads);
   RenderOptions options;
-  options.tilesX = options.tilesY = tiles;
-  options.index = index;
+  options.tiles.tilesX = options.tiles.tilesY = tiles;
+  options.index.kind = index;
   RunStats setup;
   const auto renderer = makeRenderer(data, options, setup);
   const View view(frameBounds(data.bounds), sizePx, sizePx);

@@ -30,9 +30,6 @@ class Renderer {
   virtual Image renderFrame(const View& view, RunStats& stats) const = 0;
 };
 
-// The one factory for render methods (passes/render_methods.cpp). Does the method's
-// view-independent setup (spatial index, bricks) and records its time in setupStats.
-std::unique_ptr<Renderer> makeRenderer(const SceneData& data, const RenderOptions& options,
-                                       RunStats& setupStats);
+// The factory, makeRenderer, is in passes/render_methods.h.
 
 }  // namespace vf

@@ -270,16 +270,7 @@ class SceneParser {
       } else {
         bad(key, "expected a string, number or boolean, got " + typeName(v));
       }
-      try {
-        setRenderOption(options, item.key(), text, source_);
-      } catch (const DataError& e) {
-        // setRenderOption names the option alone; the scene names it by its full path.
-        std::string message = e.what();
-        const std::string shortKey = "key '" + item.key() + "'";
-        const std::size_t at = message.find(shortKey);
-        if (at != std::string::npos) message.replace(at, shortKey.size(), "key '" + key + "'");
-        throw DataError(message);
-      }
+      setRenderOption(options, item.key(), text, source_, key);
     }
   }
 

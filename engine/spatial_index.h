@@ -48,6 +48,6 @@ class SpatialIndex {
 
 // The one factory for spatial indexes (octree, bvh, none).
 std::unique_ptr<SpatialIndex> makeSpatialIndex(const TetMesh& mesh, const MeshTopology& topology,
-                                               const RenderOptions& options);
+                                               const IndexOptions& options);
 
 }  // namespace vf

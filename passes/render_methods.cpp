@@ -1,5 +1,6 @@
+#include "passes/render_methods.h"
+
 #include "engine/error.h"
-#include "engine/renderer.h"
 #include "passes/methods.h"
 
 namespace vf {
@@ -7,6 +8,7 @@ namespace vf {
 std::unique_ptr<Renderer> makeRenderer(const SceneData& data, const RenderOptions& options,
                                        RunStats& setupStats) {
   const bool isMesh = data.mesh != nullptr;
+  checkOptionsRead(options, isMesh ? DataKind::Mesh : DataKind::Volume);
   switch (options.method) {
     case MethodKind::ZSweep:
       if (!isMesh)

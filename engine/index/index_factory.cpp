@@ -4,8 +4,8 @@
 namespace vf {
 
 std::unique_ptr<SpatialIndex> makeSpatialIndex(const TetMesh& mesh, const MeshTopology& topology,
-                                               const RenderOptions& options) {
-  switch (options.index) {
+                                               const IndexOptions& options) {
+  switch (options.kind) {
     case IndexKind::Octree:
       return makeOctreeIndex(mesh, topology, options.octree);
     case IndexKind::Bvh:

@@ -159,10 +159,10 @@ FloatTransfer::FloatTransfer(const TransferFunction& tf) {
 }
 
 BricksSetup makeBricksSetup(const Volume& volume, const TransferFunction& tf,
-                            const RenderOptions& options) {
+                            const BrickOptions& options) {
   BricksSetup setup;
   setup.grid = buildBricks(volume, glm::ivec3(options.bricksX, options.bricksY, options.bricksZ),
-                           options.brickHalo);
+                           options.halo);
   setup.transfer = FloatTransfer(tf);
   const double minSpacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
   if (!(options.stepVoxels > 0.0) || !std::isfinite(options.stepVoxels)) {

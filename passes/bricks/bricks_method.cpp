@@ -103,7 +103,8 @@ std::unique_ptr<Renderer> makeBricksRenderer(const SceneData& data, const Render
                                              RunStats& setupStats) {
   if (data.volume == nullptr) throw UsageError("method 'bricks' needs a volume");
   const Stopwatch watch;
-  detail::BricksSetup setup = detail::makeBricksSetup(*data.volume, data.transferFunction, options);
+  detail::BricksSetup setup =
+      detail::makeBricksSetup(*data.volume, data.transferFunction, options.bricks);
   setupStats.add("brick_setup", watch.seconds());
   const glm::ivec3 counts = setup.grid.counts;
   setupStats.count("bricks", static_cast<std::int64_t>(setup.grid.bricks.size()));
@@ -113,7 +114,7 @@ std::unique_ptr<Renderer> makeBricksRenderer(const SceneData& data, const Render
   std::int64_t empty = 0;
   for (char e : setup.empty) empty += e ? 1 : 0;
   setupStats.count("bricks_empty", empty);
-  return std::make_unique<BricksRenderer>(std::move(setup), options.blend);
+  return std::make_unique<BricksRenderer>(std::move(setup), options.bricks.blend);
 }
 
 }  // namespace vf

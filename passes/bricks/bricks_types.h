@@ -178,7 +178,7 @@ struct BricksSetup {
 
 // brick_setup.cpp. Throws DataError / UsageError as buildBricks.
 BricksSetup makeBricksSetup(const Volume& volume, const TransferFunction& tf,
-                            const RenderOptions& options);
+                            const BrickOptions& options);
 
 // One ray's sample lattice, a function of the pixel only (never of the bricking): samples at
 // t_k = t0 + k * dt for k = 0 .. count - 1 (the t_k < t1), where [t0, t1) is the ray's interval in

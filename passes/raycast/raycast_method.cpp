@@ -15,8 +15,9 @@ constexpr double kOpaqueTransmittance = 1e-6;
 
 class RaycastRenderer final : public Renderer {
  public:
-  RaycastRenderer(std::unique_ptr<detail::RaycastScene> scene, const RenderOptions& options)
-      : scene_(std::move(scene)), options_(options) {}
+  RaycastRenderer(std::unique_ptr<detail::RaycastScene> scene, const TileOptions& tiles,
+                  const RaycastOptions& options)
+      : scene_(std::move(scene)), tiles_(tiles), options_(options) {}
 
   Image renderFrame(const View& view, RunStats& stats) const override {
     const Stopwatch frameWatch;
@@ -58,11 +59,11 @@ class RaycastRenderer final : public Renderer {
   // The options' tile grid (or square tiles of tileSizePx), with tile edges moved down to the
   // packet lattice; tiles left empty by that are dropped.
   std::vector<detail::PixelRect> tileGrid(int width, int height) const {
-    int tilesX = options_.tilesX;
-    int tilesY = options_.tilesY;
-    if (options_.tileSizePx > 0) {
-      tilesX = (width + options_.tileSizePx - 1) / options_.tileSizePx;
-      tilesY = (height + options_.tileSizePx - 1) / options_.tileSizePx;
+    int tilesX = tiles_.tilesX;
+    int tilesY = tiles_.tilesY;
+    if (tiles_.tileSizePx > 0) {
+      tilesX = (width + tiles_.tileSizePx - 1) / tiles_.tileSizePx;
+      tilesY = (height + tiles_.tileSizePx - 1) / tiles_.tileSizePx;
     }
     tilesX = std::clamp(tilesX, 1, width);
     tilesY = std::clamp(tilesY, 1, height);
@@ -84,7 +85,8 @@ class RaycastRenderer final : public Renderer {
   }
 
   std::unique_ptr<detail::RaycastScene> scene_;
-  RenderOptions options_;
+  TileOptions tiles_;
+  RaycastOptions options_;
   // Hit and span buffers grow to the largest ray seen and are reused by later tiles and frames.
   // A thread runs one tile at a time, so frames rendered concurrently cannot share a buffer.
   mutable PerThread<detail::RaycastScratch> scratch_;
@@ -94,8 +96,9 @@ class RaycastRenderer final : public Renderer {
 
 std::unique_ptr<Renderer> makeRaycastRenderer(const SceneData& data, const RenderOptions& options,
                                               RunStats& setupStats) {
-  return std::make_unique<RaycastRenderer>(detail::setupRaycastScene(data, options, setupStats),
-                                           options);
+  return std::make_unique<RaycastRenderer>(
+      detail::setupRaycastScene(data, options.index.bvhQuality, options.integrator, setupStats),
+      options.tiles, options.raycast);
 }
 
 }  // namespace vf

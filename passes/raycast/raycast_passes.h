@@ -48,7 +48,8 @@ struct RaycastScene {
 
 // Pass 1 (scene_setup.cpp): builds the face scene and the integrator once per scene. Records
 // "raycast_setup" seconds and the Embree scene bytes in setupStats.
-std::unique_ptr<RaycastScene> setupRaycastScene(const SceneData& data, const RenderOptions& options,
+std::unique_ptr<RaycastScene> setupRaycastScene(const SceneData& data, BvhQuality bvhQuality,
+                                                const IntegratorOptions& integrator,
                                                 RunStats& setupStats);
 
 // One ray-face hit in double precision: view depth t along the pixel ray, the scalar there and

@@ -9,7 +9,8 @@
 
 namespace vf::detail {
 
-std::unique_ptr<RaycastScene> setupRaycastScene(const SceneData& data, const RenderOptions& options,
+std::unique_ptr<RaycastScene> setupRaycastScene(const SceneData& data, BvhQuality bvhQuality,
+                                                const IntegratorOptions& integrator,
                                                 RunStats& setupStats) {
   if (data.mesh == nullptr || data.topology == nullptr || data.scalars == nullptr) {
     throw UsageError("method 'raycast' needs a mesh with its topology and a scalar field");
@@ -44,9 +45,9 @@ std::unique_ptr<RaycastScene> setupRaycastScene(const SceneData& data, const Ren
         FaceRecord{topology.faceCells[f], {scalars[face[0]], scalars[face[1]], scalars[face[2]]}};
   }
 
-  scene->faces = std::make_unique<EmbreeFaceScene>(scene->device, *data.mesh, *data.topology,
-                                                   options.bvhQuality);
-  scene->integrator = makeIntegrator(data.transferFunction, options.integrator);
+  scene->faces =
+      std::make_unique<EmbreeFaceScene>(scene->device, *data.mesh, *data.topology, bvhQuality);
+  scene->integrator = makeIntegrator(data.transferFunction, integrator);
 
   setupStats.add("raycast_setup", watch.seconds());
   setupStats.add("embree_build", scene->faces->buildSeconds());

@@ -6,7 +6,7 @@
 // t_k = t0 + k dt for t_k < t1, [t0, t1) the ray's interval in the volume's box clipped to
 // t >= nearDepth, dt a world step divided by the ray's length per unit t; sample k stands for
 // [t_k, min(t_k + dt, t1)), so the last one is corrected for its true length. The reference step
-// is kRefinement times finer than the method's (options.stepVoxels x the smallest spacing), so
+// is kRefinement times finer than the method's (the bricks step x the smallest spacing), so
 // every sample of the method is also a sample of the reference. This rectangle rule converges at
 // first order in dt; the tests check that halving the step halves the change (Richardson), so the
 // reference's own error is about its change from twice its step, an eighth of the method's error.
@@ -156,13 +156,13 @@ std::unique_ptr<Renderer> makeVolumeReferenceRenderer(const SceneData& data,
       throw DataError("volume: spacing must be positive and finite, origin finite");
     }
   }
-  if (!(options.stepVoxels > 0.0) || !std::isfinite(options.stepVoxels)) {
+  if (!(options.bricks.stepVoxels > 0.0) || !std::isfinite(options.bricks.stepVoxels)) {
     throw UsageError("reference: the step must be positive and finite");
   }
   const double minSpacing = std::min({v.spacing.x, v.spacing.y, v.spacing.z});
   const Stopwatch watch;
   auto renderer = std::make_unique<VolumeReferenceRenderer>(
-      data.volume, data.transferFunction, options.stepVoxels * minSpacing / kRefinement);
+      data.volume, data.transferFunction, options.bricks.stepVoxels * minSpacing / kRefinement);
   setupStats.add("reference_setup", watch.seconds());
   return renderer;
 }

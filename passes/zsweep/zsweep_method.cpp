@@ -22,7 +22,7 @@ using detail::SweepItem;
 using detail::SweepScratch;
 using detail::TileRect;
 
-std::vector<TileRect> makeTiles(int widthPx, int heightPx, const RenderOptions& options) {
+std::vector<TileRect> makeTiles(int widthPx, int heightPx, const TileOptions& options) {
   std::vector<int> xs, ys;
   if (options.tileSizePx > 0) {
     for (int x = 0; x < widthPx; x += options.tileSizePx) xs.push_back(x);
@@ -104,7 +104,7 @@ class ZSweepRenderer final : public Renderer {
                       std::to_string(data_.mesh->vertexCount()) + " vertices");
     }
     const Stopwatch watch;
-    index_ = makeSpatialIndex(*data_.mesh, *data_.topology, options_);
+    index_ = makeSpatialIndex(*data_.mesh, *data_.topology, options_.index);
     setupStats.add("index_build", watch.seconds());
     const IndexStats is = index_->stats();
     setupStats.count("index_bytes", static_cast<int64_t>(is.bytes));
@@ -113,13 +113,13 @@ class ZSweepRenderer final : public Renderer {
     setupStats.count("index_leaves", static_cast<int64_t>(is.leaves));
     setupStats.values["index_faces_per_leaf"] = is.facesPerLeaf;
     integrator_ = makeIntegrator(data_.transferFunction, options_.integrator);
-    vectorSpans_ =
-        options_.vectorSpans && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    vectorSpans_ = options_.zsweep.vectorSpans && __builtin_cpu_supports("avx2") &&
+                   __builtin_cpu_supports("fma");
     const Stopwatch walkWatch;
-    if (options_.skipTransparentCells) {
+    if (options_.zsweep.skipTransparentCells) {
       walk_ =
           detail::makeWalkCells(*data_.mesh, *data_.topology, data_.scalars->values, *integrator_,
-                                options_.transparentError, walkFaceCells_, walkLeftOut_);
+                                options_.zsweep.transparentError, walkFaceCells_, walkLeftOut_);
     } else {
       walk_ = detail::WalkCells{data_.topology->faceCells, {}};
     }
@@ -139,7 +139,7 @@ class ZSweepRenderer final : public Renderer {
                                             view, walk_};
     detail::FaceSetup faceSetup(setupInput, setup);
 
-    const std::vector<TileRect> tiles = makeTiles(view.widthPx(), view.heightPx(), options_);
+    const std::vector<TileRect> tiles = makeTiles(view.widthPx(), view.heightPx(), options_.tiles);
     TileBuffers buffers;
     PerThread<SweepCounters> counters;
     // Every pixel is written by its tile; huge pages spare a frame-sized run of page faults.
@@ -149,8 +149,9 @@ class ZSweepRenderer final : public Renderer {
     resizeLarge(image.pixels, static_cast<std::size_t>(image.width) * image.height);
 
     const detail::TileContext context{
-        setup,   *data_.mesh,  *data_.topology,           walk_,       view,
-        *index_, *integrator_, options_.earlyCompositing, vectorSpans_};
+        setup,       *data_.mesh, *data_.topology, walk_,
+        view,        *index_,     *integrator_,    options_.zsweep.earlyCompositing,
+        vectorSpans_};
 
     // Face setup's steps, then the tiles: query -> sweep -> write, each tile's state in its
     // message.

@@ -24,6 +24,7 @@
 #include "engine/mesh.h"
 #include "engine/renderer.h"
 #include "engine/spatial_index.h"
+#include "passes/render_methods.h"
 #include "tests/support/geometry.h"
 #include "tests/support/test_support.h"
 
@@ -228,7 +229,7 @@ class SpatialIndexConformance : public ::testing::TestWithParam<IndexCase> {
     return o;
   }
   std::unique_ptr<SpatialIndex> build(const TetMesh& mesh, const MeshTopology& topo) const {
-    return makeSpatialIndex(mesh, topo, options());
+    return makeSpatialIndex(mesh, topo, options().index);
   }
 
   void checkFromCameras(const TetMesh& mesh, unsigned seed, int cameras,
@@ -384,9 +385,9 @@ TEST_P(SpatialIndexConformance, AllVerticesInOnePointTerminateWithBoundedMemory)
   mesh.fields.push_back({"scalar", std::vector<float>(400, 1.0f)});
   const MeshTopology topo = buildTopology(mesh);
   RenderOptions o = options();
-  o.octree.leafCapacity = 1;  // the hardest case: every split is asked for
-  o.octree.maxDepth = 30;
-  const auto index = makeSpatialIndex(mesh, topo, o);
+  o.index.octree.leafCapacity = 1;  // the hardest case: every split is asked for
+  o.index.octree.maxDepth = 30;
+  const auto index = makeSpatialIndex(mesh, topo, o.index);
   EXPECT_LE(index->stats().bytes, kMaxBytesFixed + kMaxBytesPerFace * topo.faces.size());
   Camera camera;
   camera.position = {0.25, -0.5, 5.0};
@@ -452,8 +453,8 @@ SceneData sceneOf(TetMesh mesh) {
 
 std::unique_ptr<Renderer> zsweepWith(const SceneData& data, RenderOptions options) {
   options.method = MethodKind::ZSweep;
-  options.tilesX = 4;
-  options.tilesY = 3;
+  options.tiles.tilesX = 4;
+  options.tiles.tilesY = 3;
   RunStats stats;
   return makeRenderer(data, options, stats);
 }
@@ -461,7 +462,7 @@ std::unique_ptr<Renderer> zsweepWith(const SceneData& data, RenderOptions option
 TEST_P(SpatialIndexConformance, ImagesMatchTheBruteForceIndexBitForBit) {
   const SceneData data = sceneOf(makeSpxStyleMesh());
   RenderOptions none;
-  none.index = IndexKind::None;
+  none.index.kind = IndexKind::None;
   const auto expectedRenderer = zsweepWith(data, none);
   const auto renderer = zsweepWith(data, options());
   int c = 0;

@@ -55,10 +55,10 @@ SceneData sceneOf(Volume volume, TransferFunction tf) {
 RenderOptions bricksOptions(int bx, int by, int bz, double step = 1.0) {
   RenderOptions o;
   o.method = MethodKind::Bricks;
-  o.bricksX = bx;
-  o.bricksY = by;
-  o.bricksZ = bz;
-  o.stepVoxels = step;
+  o.bricks.bricksX = bx;
+  o.bricks.bricksY = by;
+  o.bricks.bricksZ = bz;
+  o.bricks.stepVoxels = step;
   return o;
 }
 
@@ -71,14 +71,15 @@ Image renderWith(const SceneData& data, const RenderOptions& options, const Came
   Image image;
   if (options.method == MethodKind::Bricks && !vector) {
     detail::BricksSetup setup =
-        detail::makeBricksSetup(*data.volume, data.transferFunction, options);
+        detail::makeBricksSetup(*data.volume, data.transferFunction, options.bricks);
     setup.vectorKernel = false;
     const auto subs =
         detail::castBricks(setup, view, detail::visibilityOrder(setup.grid, view), true, stats);
     std::vector<const detail::SubImage*> ordered;
     for (const auto& sub : subs) ordered.push_back(&sub);
-    image = options.blend == BlendSchedule::Tree ? detail::blendTree(ordered, w, h, &stats)
-                                                 : detail::blendPipeline(ordered, w, h, &stats);
+    image = options.bricks.blend == BlendSchedule::Tree
+                ? detail::blendTree(ordered, w, h, &stats)
+                : detail::blendPipeline(ordered, w, h, &stats);
   } else {
     RunStats setup;
     auto renderer = options.method == MethodKind::Reference
@@ -108,7 +109,7 @@ INSTANTIATE_TEST_SUITE_P(Kernels, BricksKernels, ::testing::Values(true, false),
 Image renderReference(const SceneData& data, double step, const Camera& camera, int w, int h) {
   RenderOptions o;
   o.method = MethodKind::Reference;
-  o.stepVoxels = step;
+  o.bricks.stepVoxels = step;
   return renderWith(data, o, camera, w, h);
 }
 
@@ -257,7 +258,7 @@ TEST_P(BricksKernels, PipelineAndTreeBlendingAgree) {
   for (const auto& [name, camera] : testViews(data.bounds)) {
     RenderOptions pipeline = bricksOptions(3, 2, 5);
     RenderOptions tree = pipeline;
-    tree.blend = BlendSchedule::Tree;
+    tree.bricks.blend = BlendSchedule::Tree;
     EXPECT_LE(
         maxAbsDiff(render(data, pipeline, camera, 40, 32), render(data, tree, camera, 40, 32)),
         kRegroupTolerance)
@@ -275,7 +276,7 @@ TEST_P(BricksKernels, FrameGraphEqualsCastingThenBlendingBitForBit) {
       for (const glm::ivec3 g : {glm::ivec3(1, 1, 1), glm::ivec3(3, 2, 5), glm::ivec3(8, 8, 8)}) {
         for (const BlendSchedule schedule : {BlendSchedule::Pipeline, BlendSchedule::Tree}) {
           detail::BricksSetup setup = detail::makeBricksSetup(*data.volume, data.transferFunction,
-                                                              bricksOptions(g.x, g.y, g.z));
+                                                              bricksOptions(g.x, g.y, g.z).bricks);
           setup.vectorKernel = vector();
           const View view(camera, 40, 32);
           RunStats graphStats, passStats;
@@ -308,7 +309,7 @@ TEST_P(BricksKernels, EmptyBricksAreSkippedWithoutChangingTheImage) {
   EXPECT_GT(stats.counts["bricks_cast"], 0);
 
   detail::BricksSetup setup =
-      detail::makeBricksSetup(*data.volume, data.transferFunction, bricksOptions(8, 8, 8));
+      detail::makeBricksSetup(*data.volume, data.transferFunction, bricksOptions(8, 8, 8).bricks);
   setup.vectorKernel = vector();
   const View view(camera, 40, 32);
   const auto order = detail::visibilityOrder(setup.grid, view);
@@ -399,7 +400,8 @@ TEST(Bricks, FootprintsHoldEveryPixelThatSamplesTheBrick) {
 TEST_P(BricksKernels, WrongOrderGivesAMeasurableError) {
   const SceneData data = marschnerLobb(33);
   const RenderOptions options = bricksOptions(3, 3, 3);
-  detail::BricksSetup setup = detail::makeBricksSetup(*data.volume, data.transferFunction, options);
+  detail::BricksSetup setup =
+      detail::makeBricksSetup(*data.volume, data.transferFunction, options.bricks);
   setup.vectorKernel = vector();
   const glm::dvec3 centre = 0.5 * (data.bounds.lo + data.bounds.hi);
   for (const auto& [name, camera] : testViews(data.bounds)) {
@@ -444,7 +446,7 @@ TEST_P(BricksKernels, WithoutHalosTheErrorSitsOnBrickBoundaries) {
   constexpr int kSize = 96;
   RenderOptions halo = bricksOptions(3, 3, 1);
   RenderOptions noHalo = halo;
-  noHalo.brickHalo = false;
+  noHalo.bricks.halo = false;
   const Image one = render(data, bricksOptions(1, 1, 1), camera, kSize, kSize);
   const Image withHalo = render(data, halo, camera, kSize, kSize);
   const Image without = render(data, noHalo, camera, kSize, kSize);

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/image_io.h"
+#include "engine/render_options.h"
 #include "tests/support/test_support.h"
 
 namespace vf {
@@ -76,6 +77,14 @@ TEST(CliRender, BuiltInSceneToPngAndExrWithStats) {
   EXPECT_TRUE(j["frames"][0]["seconds"].contains("trace"));
   EXPECT_TRUE(j["summary"].contains("tets_per_second"));
   EXPECT_GT(j["summary"]["peak_rss_bytes"].get<long long>(), 0);
+  // Every option of the table, with the value the run used.
+  ASSERT_EQ(j["options"].size(), renderOptionTable().size()) << j["options"].dump();
+  for (const OptionSpec& spec : renderOptionTable()) {
+    EXPECT_TRUE(j["options"].contains(spec.key)) << spec.key;
+  }
+  EXPECT_EQ(j["options"]["threads"], 0);
+  EXPECT_EQ(j["options"]["bvh_quality"], "medium");
+  EXPECT_EQ(j["options"]["vector_spans"], true);
 }
 
 TEST(CliRender, OrbitFramesAreNumberedAndTimed) {
@@ -185,10 +194,42 @@ TEST(CliRender, FailedRenderDoesNotClobberExistingOutput) {
   EXPECT_EQ(readText(out), "previous image");
 }
 
+TEST(CliRender, AnOptionTheMethodDoesNotReadIsAUsageError) {
+  const auto dir = test::scratchDir("unread");
+  writeTinyMesh(dir);
+  const auto out = dir / "o.png";
+  const auto good = writeScene(dir, "s.json", std::string(kGoodTf) + ", " + kGoodCamera);
+  auto r = runVolflow("render " + quoted(good) + " --bricks 2x2x2 -o " + quoted(out));
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.output.find("command line: key 'bricks': method 'zsweep'"), std::string::npos)
+      << r.output;
+  r = runVolflow("render " + quoted(good) +
+                 " --method reference --option early_termination=0.5 -o " + quoted(out));
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.output.find("early_termination"), std::string::npos) << r.output;
+  const auto scene = writeScene(dir, "unread.json",
+                                std::string(kGoodTf) + ", " + kGoodCamera +
+                                    R"(, "render": {"method": "reference", "tiles": "4x4"})");
+  r = runVolflow("render " + quoted(scene) + " -o " + quoted(out));
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_NE(r.output.find("unread.json: key 'render.tiles': method 'reference'"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  // The same key is fine for a method that reads it.
+  r = runVolflow("render " + quoted(scene) + " --method zsweep --size 8x8 -o " + quoted(out));
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+}
+
 TEST(CliRender, HelpAndBadFlags) {
   auto r = runVolflow("render --help");
   EXPECT_EQ(r.exitCode, 0) << r.output;
   EXPECT_NE(r.output.find("--integrator"), std::string::npos);
+  // The help lists every option of the table, the flagless ones under --option, with choices.
+  for (const OptionSpec& spec : renderOptionTable()) {
+    EXPECT_NE(r.output.find(spec.flag != nullptr ? spec.flag : spec.key), std::string::npos)
+        << spec.key;
+  }
+  EXPECT_NE(r.output.find("exact | partial | preintegrated | midpoint"), std::string::npos);
   r = runVolflow("render --no-such-flag");
   EXPECT_EQ(r.exitCode, 2) << r.output;
   r = runVolflow("compare --help");

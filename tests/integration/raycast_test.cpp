@@ -13,6 +13,7 @@
 #include "datasets/mesh_io.h"
 #include "engine/renderer.h"
 #include "engine/threads.h"
+#include "passes/render_methods.h"
 #include "tests/support/test_support.h"
 
 namespace vf {
@@ -275,7 +276,7 @@ TEST_P(RaycastBox, EarlyTerminationStopsAtTheThreshold) {
       makeScene(makeBoxMesh({0, 0, 0}, {1, 1, 1}, {4, 4, 8}, GetParam(), 0.5, {0, 0, 0}),
                 constantTf({1, 1, 1}, kOpacity, kUnit));
   RenderOptions options;
-  options.earlyTerminationAlpha = 0.5;
+  options.raycast.earlyTerminationAlpha = 0.5;
   const Image stopped =
       render(scene.data, MethodKind::Raycast, latticeCamera(3.0), kLatticePx, kLatticePx, options);
   const Image full =
@@ -301,9 +302,9 @@ TEST(Raycast, ImageDoesNotDependOnThreadsOrTiles) {
       makeScene(makeSpxStyleMesh(), TransferFunction::makeDefault(0.2, 1.0, 2.0));
   const Camera camera = frameBounds(scene.data.bounds);
   RenderOptions a;
-  a.tilesX = a.tilesY = 1;
+  a.tiles.tilesX = a.tiles.tilesY = 1;
   RenderOptions b;
-  b.tileSizePx = 7;
+  b.tiles.tileSizePx = 7;
   Image one, many;
   {
     const ThreadLimit limit(1);

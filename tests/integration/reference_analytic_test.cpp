@@ -10,6 +10,7 @@
 
 #include "datasets/generators.h"
 #include "engine/renderer.h"
+#include "passes/render_methods.h"
 #include "tests/support/geometry.h"
 
 namespace vf {

@@ -14,6 +14,7 @@
 #include "engine/renderer.h"
 #include "engine/threads.h"
 #include "passes/reference/reference_passes.h"
+#include "passes/render_methods.h"
 #include "tests/support/test_support.h"
 
 namespace vf {

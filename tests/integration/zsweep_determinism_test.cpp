@@ -11,6 +11,7 @@
 #include "datasets/generators.h"
 #include "engine/renderer.h"
 #include "engine/threads.h"
+#include "passes/render_methods.h"
 
 namespace vf {
 namespace {
@@ -45,10 +46,10 @@ struct Variant {
 Image renderVariant(const SceneData& data, const View& view, const Variant& v) {
   const ThreadLimit limit(v.threads);
   RenderOptions options;
-  options.tilesX = options.tilesY = v.tiles;
-  options.earlyCompositing = v.early;
-  options.index = v.index;
-  options.vectorSpans = v.vectorSpans;
+  options.tiles.tilesX = options.tiles.tilesY = v.tiles;
+  options.zsweep.earlyCompositing = v.early;
+  options.index.kind = v.index;
+  options.zsweep.vectorSpans = v.vectorSpans;
   RunStats stats;
   return makeRenderer(data, options, stats)->renderFrame(view, stats);
 }

@@ -18,6 +18,7 @@
 #include "engine/error.h"
 #include "engine/image_io.h"
 #include "engine/renderer.h"
+#include "passes/render_methods.h"
 #include "tests/support/test_support.h"
 
 namespace vf {
@@ -235,10 +236,10 @@ TEST(ZSweepMemory, EarlyCompositingBoundsThePixelLists) {
   camera.parallelScale = 1.2;
   const View view(camera, 32, 32);
   RenderOptions options;
-  options.tilesX = options.tilesY = 1;
+  options.tiles.tilesX = options.tiles.tilesY = 1;
   RunStats early, late;
   const Image a = render(data, view, options, &early);
-  options.earlyCompositing = false;
+  options.zsweep.earlyCompositing = false;
   const Image b = render(data, view, options, &late);
   const int64_t intersections = early.counts.at("intersections");
   EXPECT_GT(intersections, 32 * 32 * 200);
@@ -431,9 +432,9 @@ float maxAbsDifference(const Image& a, const Image& b) {
 TEST(ZSweepTransparentCells, CellsOfZeroExtinctionAreLeftOutAndNoBitMoves) {
   const TransparentCase c = transparentLowerHalf(0.0);
   RenderOptions all;
-  all.skipTransparentCells = false;
+  all.zsweep.skipTransparentCells = false;
   RenderOptions oneTile;
-  oneTile.tilesX = oneTile.tilesY = 1;
+  oneTile.tiles.tilesX = oneTile.tiles.tilesY = 1;
   for (std::size_t k = 0; k < c.views.size(); ++k) {
     RunStats skipped, kept;
     const Image a = render(c.data, c.views[k], {}, &skipped);
@@ -459,11 +460,11 @@ TEST(ZSweepTransparentCells, NegligibleCellsMoveNoChannelBeyondTheGivenError) {
   // Extinction 1e-9 / (0.1 diagonal) per unit: over the whole diagonal 1e-8 of alpha.
   const TransparentCase c = transparentLowerHalf(1e-9);
   RenderOptions all;
-  all.skipTransparentCells = false;
+  all.zsweep.skipTransparentCells = false;
   RenderOptions exactOnly;
-  exactOnly.transparentError = 0.0;
+  exactOnly.zsweep.transparentError = 0.0;
   RenderOptions tight;
-  tight.transparentError = 1e-9;  // below what those cells may add: they stay
+  tight.zsweep.transparentError = 1e-9;  // below what those cells may add: they stay
   float worst = 0;
   for (std::size_t k = 0; k < c.views.size(); ++k) {
     RunStats skipped, exact, kept;
@@ -480,7 +481,7 @@ TEST(ZSweepTransparentCells, NegligibleCellsMoveNoChannelBeyondTheGivenError) {
     EXPECT_EQ(std::memcmp(b.pixels.data(), t.pixels.data(), b.pixels.size() * sizeof(glm::vec4)),
               0);
     const float difference = maxAbsDifference(a, b);
-    EXPECT_LE(difference, RenderOptions{}.transparentError) << "view " << k;
+    EXPECT_LE(difference, RenderOptions{}.zsweep.transparentError) << "view " << k;
     worst = std::max(worst, difference);
   }
   // The faint cells did add light (else the case shows nothing about the bound).

@@ -18,6 +18,7 @@
 #include "datasets/scene_loader.h"
 #include "engine/error.h"
 #include "engine/renderer.h"
+#include "passes/render_methods.h"
 #include "tests/support/geometry.h"
 
 namespace vf::stability {
@@ -38,8 +39,9 @@ inline std::vector<MeshMethod> meshMethods() {
   auto add = [&](const char* name, MethodKind method, IndexKind index) {
     RenderOptions o;
     o.method = method;
-    o.index = index;
-    o.tilesX = o.tilesY = 2;  // small images: a few tiles still exercise the tile borders
+    o.index.kind = index;
+    o.tiles.tilesX = o.tiles.tilesY =
+        2;  // small images: a few tiles still exercise the tile borders
     out.push_back({name, o});
   };
   add("zsweep_octree", MethodKind::ZSweep, IndexKind::Octree);
@@ -89,7 +91,7 @@ inline std::optional<Rendered> tryRender(const SceneData& data, const RenderOpti
   auto var##Opt = ::vf::stability::tryRender(data, options, camera, w, h);      \
   if (!var##Opt)                                                                \
     GTEST_SKIP() << "method not built: " << toString((options).method) << " / " \
-                 << toString((options).index);                                  \
+                 << toString((options).index.kind);                             \
   const ::vf::stability::Rendered& var = *var##Opt
 
 inline int nonFiniteCount(const Image& image) {

@@ -33,12 +33,12 @@ std::vector<VolumeMethod> volumeMethods() {
   std::vector<VolumeMethod> out;
   RenderOptions one;
   one.method = MethodKind::Bricks;
-  one.bricksX = one.bricksY = one.bricksZ = 1;
+  one.bricks.bricksX = one.bricks.bricksY = one.bricks.bricksZ = 1;
   out.push_back({"bricks_1x1x1", one});
   RenderOptions many = one;
-  many.bricksX = 3;
-  many.bricksY = 2;
-  many.bricksZ = 2;
+  many.bricks.bricksX = 3;
+  many.bricks.bricksY = 2;
+  many.bricks.bricksZ = 2;
   out.push_back({"bricks_3x2x2", many});
   RenderOptions reference;
   reference.method = MethodKind::Reference;

@@ -15,6 +15,7 @@
 #include "datasets/scene_loader.h"
 #include "engine/renderer.h"
 #include "engine/threads.h"
+#include "passes/render_methods.h"
 
 namespace vf {
 namespace {
@@ -95,33 +96,34 @@ std::vector<Case> cases() {
     RenderOptions o;
     o.method = method;
     tweak(o);
-    out.push_back({name, false, o, o.index == IndexKind::Bvh || method == MethodKind::Raycast});
+    out.push_back(
+        {name, false, o, o.index.kind == IndexKind::Bvh || method == MethodKind::Raycast});
   };
   auto none = [](RenderOptions&) {};
   mesh("zsweep_octree", MethodKind::ZSweep, none);
   mesh("zsweep_octree_tiles1x1", MethodKind::ZSweep,
-       [](RenderOptions& o) { o.tilesX = o.tilesY = 1; });
+       [](RenderOptions& o) { o.tiles.tilesX = o.tiles.tilesY = 1; });
   mesh("zsweep_octree_tiles4x4_late", MethodKind::ZSweep, [](RenderOptions& o) {
-    o.tilesX = o.tilesY = 4;
-    o.earlyCompositing = false;
+    o.tiles.tilesX = o.tiles.tilesY = 4;
+    o.zsweep.earlyCompositing = false;
   });
   mesh("zsweep_none_tile7px", MethodKind::ZSweep, [](RenderOptions& o) {
-    o.index = IndexKind::None;
-    o.tileSizePx = 7;
+    o.index.kind = IndexKind::None;
+    o.tiles.tileSizePx = 7;
   });
-  mesh("zsweep_bvh", MethodKind::ZSweep, [](RenderOptions& o) { o.index = IndexKind::Bvh; });
+  mesh("zsweep_bvh", MethodKind::ZSweep, [](RenderOptions& o) { o.index.kind = IndexKind::Bvh; });
   mesh("zsweep_preintegrated", MethodKind::ZSweep, [](RenderOptions& o) {
     o.integrator.kind = IntegratorKind::Preintegrated;
     o.integrator.preintegratedTableSize = 16;
   });
-  mesh("raycast", MethodKind::Raycast, [](RenderOptions& o) { o.tileSizePx = 7; });
+  mesh("raycast", MethodKind::Raycast, [](RenderOptions& o) { o.tiles.tileSizePx = 7; });
   mesh("reference_mesh", MethodKind::Reference, none);
   RenderOptions bricks;
   bricks.method = MethodKind::Bricks;
-  bricks.bricksX = 3;
-  bricks.bricksY = bricks.bricksZ = 2;
+  bricks.bricks.bricksX = 3;
+  bricks.bricks.bricksY = bricks.bricks.bricksZ = 2;
   out.push_back({"bricks_pipeline", true, bricks});
-  bricks.blend = BlendSchedule::Tree;
+  bricks.bricks.blend = BlendSchedule::Tree;
   out.push_back({"bricks_tree", true, bricks});
   RenderOptions reference;
   reference.method = MethodKind::Reference;

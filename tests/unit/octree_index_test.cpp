@@ -98,10 +98,10 @@ Checked expectSuperset(const TetMesh& mesh, const MeshTopology& topo, const Spat
 std::unique_ptr<SpatialIndex> makeIndex(const TetMesh& mesh, const MeshTopology& topo,
                                         IndexKind kind, int leafCapacity = 64, int maxDepth = 12) {
   RenderOptions options;
-  options.index = kind;
-  options.octree.leafCapacity = leafCapacity;
-  options.octree.maxDepth = maxDepth;
-  return makeSpatialIndex(mesh, topo, options);
+  options.index.kind = kind;
+  options.index.octree.leafCapacity = leafCapacity;
+  options.index.octree.maxDepth = maxDepth;
+  return makeSpatialIndex(mesh, topo, options.index);
 }
 
 class IndexSuperset : public ::testing::TestWithParam<IndexKind> {};

@@ -69,12 +69,12 @@ TEST(Scene, FullSceneParses) {
   EXPECT_EQ(s.widthPx, 640);
   EXPECT_EQ(s.heightPx, 480);
   EXPECT_EQ(s.render.method, MethodKind::Reference);
-  EXPECT_EQ(s.render.index, IndexKind::Bvh);
-  EXPECT_EQ(s.render.tilesX, 8);
-  EXPECT_EQ(s.render.tilesY, 4);
+  EXPECT_EQ(s.render.index.kind, IndexKind::Bvh);
+  EXPECT_EQ(s.render.tiles.tilesX, 8);
+  EXPECT_EQ(s.render.tiles.tilesY, 4);
   EXPECT_EQ(s.render.threads, 2);
-  EXPECT_FALSE(s.render.earlyCompositing);
-  EXPECT_DOUBLE_EQ(s.render.earlyTerminationAlpha, 0.99);
+  EXPECT_FALSE(s.render.zsweep.earlyCompositing);
+  EXPECT_DOUBLE_EQ(s.render.raycast.earlyTerminationAlpha, 0.99);
 }
 
 TEST(Scene, MinimalSceneUsesDefaults) {
@@ -165,11 +165,11 @@ TEST(Scene, BadValuesAreNamed) {
 TEST(Scene, RenderValuesOfEveryJsonType) {
   const Scene s = parse(R"({"mesh": "a.off", "render": {"tile_size": 32, "brick_halo": false,
                            "step": 0.5, "bricks": "2x3x4", "octree_leaf_capacity": "16"}})");
-  EXPECT_EQ(s.render.tileSizePx, 32);
-  EXPECT_FALSE(s.render.brickHalo);
-  EXPECT_DOUBLE_EQ(s.render.stepVoxels, 0.5);
-  EXPECT_EQ(s.render.bricksZ, 4);
-  EXPECT_EQ(s.render.octree.leafCapacity, 16);
+  EXPECT_EQ(s.render.tiles.tileSizePx, 32);
+  EXPECT_FALSE(s.render.bricks.halo);
+  EXPECT_DOUBLE_EQ(s.render.bricks.stepVoxels, 0.5);
+  EXPECT_EQ(s.render.bricks.bricksZ, 4);
+  EXPECT_EQ(s.render.index.octree.leafCapacity, 16);
 }
 
 TEST(Scene, SyntaxErrorsNameLineAndColumn) {
