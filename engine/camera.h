@@ -11,12 +11,9 @@
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
-namespace vf {
+#include "engine/bounds.h"
 
-struct Bounds3 {
-  glm::dvec3 lo{0.0};
-  glm::dvec3 hi{0.0};
-};
+namespace vf {
 
 struct Camera {
   glm::dvec3 position{0.0, 0.0, 1.0};

@@ -9,7 +9,7 @@
 
 #include <glm/vec3.hpp>
 
-#include "engine/camera.h"
+#include "engine/bounds.h"
 
 namespace vf {
 
