@@ -10,6 +10,7 @@
 #include "apps/commands.h"
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
+#include "engine/ascii_case.h"
 #include "engine/error.h"
 #include "engine/stats.h"
 
@@ -25,17 +26,12 @@ struct MeshOptions {
 };
 
 bool isPlot3d(const std::filesystem::path& path) {
-  std::string name = path.filename().string();
-  std::transform(name.begin(), name.end(), name.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return name.size() >= 7 && name.compare(name.size() - 7, 7, "xyz.bin") == 0;
+  return lowerFileName(path).ends_with("xyz.bin");
 }
 
 // Refuses an output name no writer takes before any work is done.
 void checkOutputName(const std::string& output) {
-  std::string ext = std::filesystem::path(output).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string ext = lowerExtension(output);
   if (ext != ".vtu" && ext != ".off") {
     throw UsageError(output + ": unknown output mesh format (expected .vtu or .off)");
   }

@@ -1,11 +1,14 @@
 #pragma once
 // Private to datasets/: the small text helpers shared by the "key: value" header readers (NRRD,
-// MetaImage), whose headers are short lines of ASCII tokens separated by blanks.
+// MetaImage), whose headers are short lines of ASCII tokens separated by blanks (keys and values
+// compare case-insensitively: asciiLower).
 #include <algorithm>
 #include <cctype>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "engine/ascii_case.h"
 
 namespace vf::detail {
 
@@ -29,14 +32,6 @@ inline std::vector<std::string_view> splitBlanks(std::string_view s) {
     if (j > i) out.push_back(s.substr(i, j - i));
     i = j;
   }
-  return out;
-}
-
-// s with ASCII letters in lower case (header keys and values compare case-insensitively).
-inline std::string asciiLower(std::string_view s) {
-  std::string out(s);
-  std::transform(out.begin(), out.end(), out.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return out;
 }
 

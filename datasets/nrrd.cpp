@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "datasets/file_read.h"
 #include "datasets/header_text.h"
 #include "datasets/volume_decode.h"
 #include "datasets/volume_io.h"
@@ -19,7 +20,6 @@
 namespace vf {
 namespace {
 
-using detail::asciiLower;
 using detail::SampleType;
 using detail::splitBlanks;
 using detail::trimBlanks;

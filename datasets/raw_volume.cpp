@@ -8,6 +8,7 @@
 #include <cmath>
 #include <string>
 
+#include "datasets/file_read.h"
 #include "datasets/volume_decode.h"
 #include "datasets/volume_io.h"
 #include "engine/error.h"

@@ -1,12 +1,8 @@
 #pragma once
-// Private to datasets/: whole files in memory and a cursor over them for the text readers (.off,
-// legacy .vtk). The cursor tracks the line number so that errors can say "file:line: ..."; once a
-// reader has jumped over binary bytes, lines stop being meaningful and errors name the byte offset
-// instead.
-#include <fcntl.h>
-#include <sys/mman.h>
-#include <unistd.h>
-
+// Private to datasets/: a cursor over a file's bytes in memory (FileBuffer, file_read.h) for the
+// text readers (.off, legacy .vtk). The cursor tracks the line number so that errors can say
+// "file:line: ..."; once a reader has jumped over binary bytes, lines stop being meaningful and
+// errors name the byte offset instead.
 #include <algorithm>
 #include <bit>
 #include <cerrno>
@@ -24,68 +20,11 @@
 #include <type_traits>
 #include <vector>
 
+#include "datasets/file_read.h"
 #include "datasets/volume_decode.h"
 #include "engine/error.h"
 
 namespace vf::detail {
-
-// A file's bytes in memory. Large files are mapped (MAP_POPULATE) rather than copied: reading
-// 150 MB into fresh pages costs more than parsing them. A mapped file that another process
-// truncates during the load would fault (SIGBUS); inputs are not rewritten while being read, and
-// small files, such as the fuzzers' inputs, are always copied.
-class FileBuffer {
- public:
-  explicit FileBuffer(const std::filesystem::path& path) {
-    const std::string name = path.string();
-    std::error_code error;
-    if (std::filesystem::is_directory(path, error)) {
-      throw DataError(name + ": cannot open (is a directory)");
-    }
-    const int fd = ::open(name.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) throw DataError(name + ": cannot open (" + std::strerror(errno) + ")");
-    struct Closer {
-      int fd;
-      ~Closer() { ::close(fd); }
-    } closer{fd};
-    const auto size = std::filesystem::file_size(path, error);
-    if (error) throw DataError(name + ": cannot open (" + error.message() + ")");
-    size_ = static_cast<std::size_t>(size);
-    if (size_ >= kMapBytes) {
-      void* mapped = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
-      if (mapped != MAP_FAILED) {
-        mapped_ = static_cast<const char*>(mapped);
-        return;
-      }
-    }
-    copy_.reset(new char[size_ + 1]);
-    std::size_t done = 0;
-    while (done < size_) {
-      const ssize_t n = ::read(fd, copy_.get() + done, size_ - done);
-      if (n < 0 && errno == EINTR) continue;
-      if (n < 0) throw DataError(name + ": cannot read (" + std::strerror(errno) + ")");
-      if (n == 0) break;  // the file shrank while being read
-      done += static_cast<std::size_t>(n);
-    }
-    size_ = done;
-  }
-  ~FileBuffer() {
-    if (mapped_ != nullptr) ::munmap(const_cast<char*>(mapped_), size_);
-  }
-  FileBuffer(const FileBuffer&) = delete;
-  FileBuffer& operator=(const FileBuffer&) = delete;
-
-  const char* data() const { return mapped_ != nullptr ? mapped_ : copy_.get(); }
-  const unsigned char* bytes() const { return reinterpret_cast<const unsigned char*>(data()); }
-  std::size_t size() const { return size_; }
-  std::string_view text() const { return {data(), size_}; }
-
- private:
-  static constexpr std::size_t kMapBytes = std::size_t{8} << 20;
-
-  std::unique_ptr<char[]> copy_;
-  const char* mapped_ = nullptr;
-  std::size_t size_ = 0;
-};
 
 class TextCursor {
  public:

@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "datasets/file_read.h"
 #include "datasets/volume_decode.h"
 #include "datasets/volume_io.h"
 #include "engine/error.h"

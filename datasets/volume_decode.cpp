@@ -5,7 +5,6 @@
 #include <charconv>
 #include <climits>
 #include <cstring>
-#include <fstream>
 #include <limits>
 #include <system_error>
 
@@ -188,42 +187,6 @@ std::size_t checkedVoxelCount(const std::array<long long, 3>& dims, std::size_t 
     throwAtLine(file, line, "the product of the sizes overflows");
   }
   return count;
-}
-
-std::uintmax_t fileSizeOrThrow(const std::filesystem::path& path) {
-  std::error_code error;
-  const auto status = std::filesystem::status(path, error);
-  if (error || !std::filesystem::exists(status)) {
-    throw DataError(path.string() + ": cannot open (no such file)");
-  }
-  if (!std::filesystem::is_regular_file(status)) {
-    throw DataError(path.string() + ": cannot open (not a regular file)");
-  }
-  const auto size = std::filesystem::file_size(path, error);
-  if (error) throw DataError(path.string() + ": cannot open (" + error.message() + ")");
-  return size;
-}
-
-std::vector<unsigned char> readFileRange(const std::filesystem::path& path, std::uintmax_t offset,
-                                         std::size_t size) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw DataError(path.string() + ": cannot open");
-  std::vector<unsigned char> bytes(size);
-  in.seekg(static_cast<std::streamoff>(offset));
-  in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
-  if (static_cast<std::size_t>(in.gcount()) != size) {
-    throwAtOffset(path.string(), static_cast<long long>(offset) + in.gcount(),
-                  "unexpected end of file while reading " + std::to_string(size) + " bytes");
-  }
-  return bytes;
-}
-
-std::vector<unsigned char> readWholeFile(const std::filesystem::path& path) {
-  const std::uintmax_t size = fileSizeOrThrow(path);
-  if (size > std::numeric_limits<std::size_t>::max() / 2) {
-    throw DataError(path.string() + ": file too large to read");
-  }
-  return readFileRange(path, 0, static_cast<std::size_t>(size));
 }
 
 std::vector<unsigned char> inflateExactly(const unsigned char* data, std::size_t size,

@@ -30,14 +30,6 @@ void decodeSamples(const unsigned char* bytes, std::size_t count, SampleType typ
 std::size_t checkedVoxelCount(const std::array<long long, 3>& dims, std::size_t bytesPerSample,
                               const std::string& file, long long line);
 
-// Size of a regular file; DataError naming `file` when it cannot be opened.
-std::uintmax_t fileSizeOrThrow(const std::filesystem::path& path);
-// Reads [offset, offset + size) of a file whose size the caller has checked.
-std::vector<unsigned char> readFileRange(const std::filesystem::path& path, std::uintmax_t offset,
-                                         std::size_t size);
-// The whole file (for headers and small files).
-std::vector<unsigned char> readWholeFile(const std::filesystem::path& path);
-
 enum class DeflateWrapper { Gzip, Zlib };
 // Inflates one stream into exactly `expectedBytes`; the output grows only as data really
 // decompresses, so a header that lies about sizes cannot make it allocate. Errors name `file` and

@@ -6,24 +6,11 @@
 #include <string_view>
 
 #include "datasets/volume_io.h"
+#include "engine/ascii_case.h"
 #include "engine/error.h"
 
 namespace vf {
 namespace {
-
-std::string lowerExtension(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
-
-std::string upper(std::string_view s) {
-  std::string out(s);
-  std::transform(out.begin(), out.end(), out.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
-  return out;
-}
 
 // A legacy VTK header is a version line, a title of at most 256 characters, ASCII|BINARY and the
 // DATASET line (blank lines may come between), so the first kilobyte tells the dataset type.
@@ -48,13 +35,13 @@ bool vtkHeaderSaysStructuredPoints(const std::filesystem::path& path) {
     while (!text.empty() && std::isspace(static_cast<unsigned char>(text.front()))) {
       text.remove_prefix(1);
     }
-    const std::string word = upper(text.substr(0, text.find_first_of(" \t\r")));
+    const std::string word = asciiUpper(text.substr(0, text.find_first_of(" \t\r")));
     if (word != "DATASET") continue;
     std::string_view rest = text.substr(word.size());
     while (!rest.empty() && std::isspace(static_cast<unsigned char>(rest.front()))) {
       rest.remove_prefix(1);
     }
-    return upper(rest.substr(0, rest.find_first_of(" \t\r"))) == "STRUCTURED_POINTS";
+    return asciiUpper(rest.substr(0, rest.find_first_of(" \t\r"))) == "STRUCTURED_POINTS";
   }
   return false;
 }

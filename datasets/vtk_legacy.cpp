@@ -17,6 +17,7 @@
 #include "datasets/reader_support.h"
 #include "datasets/volume_decode.h"
 #include "datasets/volume_io.h"
+#include "engine/ascii_case.h"
 #include "engine/error.h"
 
 namespace vf {
@@ -30,14 +31,6 @@ struct LegacyType {
   SampleType sample = SampleType::F32;
   bool bit = false;
 };
-
-std::string lowered(std::string_view text) {
-  std::string out(text);
-  for (char& c : out) {
-    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
-  }
-  return out;
-}
 
 // Names may encode special characters as %XX (VTK 4.2 and later).
 std::string decodedName(std::string_view text) {
@@ -66,7 +59,7 @@ class LegacyReader {
   std::string readHeader() {
     const std::string_view first = in_.restOfLine();
     constexpr std::string_view kMagic = "# vtk datafile version";
-    if (first.size() < kMagic.size() || lowered(first.substr(0, kMagic.size())) != kMagic) {
+    if (first.size() < kMagic.size() || asciiLower(first.substr(0, kMagic.size())) != kMagic) {
       throwAtLine(in_.file(), 1, "not a VTK legacy file (expected '# vtk DataFile Version x.y')");
     }
     double version = 0.0;  // any number: 1.0 to 5.1 differ only in ways detected below
@@ -79,16 +72,15 @@ class LegacyReader {
       throwAtLine(in_.file(), 1, "bad version '" + std::string(versionText) + "'");
     }
     in_.restOfLine();  // the title, which may be empty
-    const std::string format = lowered(in_.token());
+    const std::string format = asciiLower(in_.token());
     if (format == "binary") {
       binary_ = true;
     } else if (format != "ascii") {
       in_.fail("expected ASCII or BINARY, got '" + format + "'");
     }
     in_.endLine("the file format");
-    if (lowered(in_.token()) != "dataset") in_.fail("expected DATASET");
-    std::string type(in_.token());
-    for (char& c : type) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    if (asciiLower(in_.token()) != "dataset") in_.fail("expected DATASET");
+    const std::string type = asciiUpper(in_.token());
     if (type.empty()) in_.fail("expected a dataset type after DATASET");
     in_.endLine("the dataset type");
     return type;
@@ -107,7 +99,7 @@ class LegacyReader {
 
     while (!in_.atEnd()) {
       const std::size_t keywordOffset = in_.offset();
-      const std::string keyword = lowered(in_.token());
+      const std::string keyword = asciiLower(in_.token());
       if (keyword == "points") {
         if (havePoints) in_.failAt(keywordOffset, "a second POINTS section");
         positions = readPoints();
@@ -205,7 +197,7 @@ class LegacyReader {
 
     while (!in_.atEnd()) {
       const std::size_t keywordOffset = in_.offset();
-      const std::string keyword = lowered(in_.token());
+      const std::string keyword = asciiLower(in_.token());
       if (keyword == "dimensions") {
         dimsOffset = keywordOffset;
         for (long long& d : dims) d = in_.integer("a dimension");
@@ -262,7 +254,7 @@ class LegacyReader {
 
   LegacyType readType() {
     const std::size_t at = in_.offset();
-    const std::string name = lowered(in_.token());
+    const std::string name = asciiLower(in_.token());
     static constexpr std::pair<std::string_view, SampleType> kTypes[] = {
         {"unsigned_char", SampleType::U8},
         {"char", SampleType::I8},
@@ -479,7 +471,7 @@ class LegacyReader {
                       SampleType* sample = nullptr) {
     while (!in_.atEnd()) {
       const std::size_t keywordOffset = in_.offset();
-      const std::string keyword = lowered(in_.peekToken());
+      const std::string keyword = asciiLower(in_.peekToken());
       if (keyword == "scalars") {
         in_.token();
         const std::string name = decodedName(in_.token());

@@ -12,18 +12,12 @@
 #include <glm/common.hpp>
 #include <glm/vec3.hpp>
 
+#include "engine/ascii_case.h"
 #include "engine/atomic_file.h"
 #include "engine/error.h"
 
 namespace vf {
 namespace {
-
-std::string lowerExtension(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
 
 [[noreturn]] void fail(const std::filesystem::path& path, const std::string& what,
                        const std::string& detail) {

@@ -1,0 +1,46 @@
+#pragma once
+// Private to datasets/: how every reader gets at its input files, through one POSIX path whose
+// errors name the file: a whole file in memory (FileBuffer, mapped when large) for the parsers,
+// or bytes copied out (readFileRange, readWholeFile) for headers and detached data files.
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string_view>
+#include <vector>
+
+namespace vf::detail {
+
+// A file's bytes in memory. Large files are mapped (MAP_POPULATE) rather than copied: reading
+// 150 MB into fresh pages costs more than parsing them. A mapped file that another process
+// truncates during the load would fault (SIGBUS); inputs are not rewritten while being read, and
+// small files, such as the fuzzers' inputs, are always copied.
+class FileBuffer {
+ public:
+  explicit FileBuffer(const std::filesystem::path& path);
+  ~FileBuffer();
+  FileBuffer(const FileBuffer&) = delete;
+  FileBuffer& operator=(const FileBuffer&) = delete;
+
+  const char* data() const { return mapped_ != nullptr ? mapped_ : copy_.get(); }
+  const unsigned char* bytes() const { return reinterpret_cast<const unsigned char*>(data()); }
+  std::size_t size() const { return size_; }
+  std::string_view text() const { return {data(), size_}; }
+
+ private:
+  static constexpr std::size_t kMapBytes = std::size_t{8} << 20;
+
+  std::unique_ptr<char[]> copy_;
+  const char* mapped_ = nullptr;
+  std::size_t size_ = 0;
+};
+
+// Size of a regular file; DataError naming `file` when it cannot be opened.
+std::uintmax_t fileSizeOrThrow(const std::filesystem::path& path);
+// Reads [offset, offset + size) of a file whose size the caller has checked.
+std::vector<unsigned char> readFileRange(const std::filesystem::path& path, std::uintmax_t offset,
+                                         std::size_t size);
+// The whole file (for headers and small files).
+std::vector<unsigned char> readWholeFile(const std::filesystem::path& path);
+
+}  // namespace vf::detail
