@@ -209,6 +209,11 @@ struct SweepCounters {
   }
 };
 
+// A face's row spans [lo[r], hi[r]] in a tile (rasterize_face.h: rowSpans), reused across faces.
+struct RowSpanBuffers {
+  std::vector<int> lo, hi;
+};
+
 // Per-thread scratch reused across tiles and frames (no per-pixel heap allocation).
 struct SweepScratch {
   std::vector<int32_t> queried;
@@ -220,7 +225,7 @@ struct SweepScratch {
   std::size_t poolUsed = 0;  // bump pointer into pool
   std::size_t live = 0;      // entries currently pending in the tile's pixel lists
   std::vector<int32_t> touched;
-  std::vector<int> spanLo, spanHi;  // a face's row spans in the tile (rasterize)
+  RowSpanBuffers spans;  // a face's row spans in the tile (rasterizeFace)
   std::vector<double> lengthPerDepth;
   std::vector<std::array<int32_t, 2>> itemCells;  // cells of each face of the sweep order
   // Segments found by the walk and not yet composited, with their pixels, in walk order: the
