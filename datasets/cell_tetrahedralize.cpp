@@ -275,6 +275,16 @@ int tetrahedralizedPointCount(long long type) {
   }
 }
 
+std::string cellPointCountMessage(std::size_t cell, long long type, long long points, int needed) {
+  return "cell " + std::to_string(cell) + " (" + vtkCellTypeName(type) + ") has " +
+         std::to_string(points) + " points, expected " + std::to_string(needed);
+}
+
+std::string pointIndexMessage(std::size_t cell, long long index, long long pointCount) {
+  return "cell " + std::to_string(cell) + ": point index " + std::to_string(index) +
+         " is out of range [0, " + std::to_string(pointCount) + ")";
+}
+
 std::string unsupportedCellMessage(long long type) {
   return "cell type " + vtkCellTypeName(type) +
          " is not supported (only VTK_TETRA, VTK_VOXEL, VTK_HEXAHEDRON, VTK_WEDGE and "

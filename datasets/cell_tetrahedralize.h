@@ -27,6 +27,12 @@ int tetrahedralizedPointCount(long long type);
 // "cell type VTK_TRIANGLE (5) is not supported: ..." for a type with no point count above.
 std::string unsupportedCellMessage(long long type);
 
+// "cell 7 (VTK_WEDGE (13)) has 5 points, expected 6": a cell whose point count its type refuses.
+std::string cellPointCountMessage(std::size_t cell, long long type, long long points, int needed);
+
+// "cell 7: point index 12 is out of range [0, 10)".
+std::string pointIndexMessage(std::size_t cell, long long index, long long pointCount);
+
 // Appends the tets of one cell given its `tetrahedralizedPointCount(type)` global vertex ids in
 // VTK order. Degenerate cells (repeated ids) give degenerate tets, never an error.
 void appendCellTets(long long type, const int32_t* ids, std::vector<Tet>& out);

@@ -172,6 +172,14 @@ void parseField(NrrdHeader& h, const std::string& field, std::string_view value,
   auto needDimension = [&] {
     if (h.dimension == 0) throwAtLine(file, line, "'" + field + "' before 'dimension'");
   };
+  // A per-axis field holds one value per axis.
+  auto needOnePerAxis = [&](std::size_t count) {
+    if (static_cast<int>(count) != h.dimension) {
+      throwAtLine(file, line,
+                  "'" + field + "' has " + std::to_string(count) + " values, dimension is " +
+                      std::to_string(h.dimension));
+    }
+  };
   if (field == "dimension") {
     const long long d = integerField(value, file, line, field);
     if (d < 1 || d > 3) {
@@ -197,11 +205,7 @@ void parseField(NrrdHeader& h, const std::string& field, std::string_view value,
       }
       h.sizes.push_back(n);
     }
-    if (static_cast<int>(h.sizes.size()) != h.dimension) {
-      throwAtLine(file, line,
-                  "'sizes' has " + std::to_string(h.sizes.size()) + " values, dimension is " +
-                      std::to_string(h.dimension));
-    }
+    needOnePerAxis(h.sizes.size());
     h.sizesLine = line;
   } else if (field == "spacings") {
     needDimension();
@@ -212,11 +216,7 @@ void parseField(NrrdHeader& h, const std::string& field, std::string_view value,
       if (!parseReal(token, s)) throwAtLine(file, line, "bad spacing '" + std::string(token) + "'");
       h.spacings.push_back(std::isnan(s) ? 1.0 : std::fabs(s));
     }
-    if (static_cast<int>(h.spacings.size()) != h.dimension) {
-      throwAtLine(file, line,
-                  "'spacings' has " + std::to_string(h.spacings.size()) + " values, dimension is " +
-                      std::to_string(h.dimension));
-    }
+    needOnePerAxis(h.spacings.size());
     h.spacingsLine = line;
   } else if (field == "space directions") {
     needDimension();

@@ -273,27 +273,10 @@ void decodeIntegers(const unsigned char* bytes, std::size_t count, SampleType ty
   using namespace integer_decode;
   if (count == 0) return;  // `bytes` and `out` may be null then
   const bool swap = bigEndian != (std::endian::native == std::endian::big);
-  switch (type) {
-    case SampleType::I8:
-      return decode<int8_t>(bytes, count, swap, out);
-    case SampleType::U8:
-      return decode<uint8_t>(bytes, count, swap, out);
-    case SampleType::I16:
-      return decode<int16_t>(bytes, count, swap, out);
-    case SampleType::U16:
-      return decode<uint16_t>(bytes, count, swap, out);
-    case SampleType::I32:
-      return decode<int32_t>(bytes, count, swap, out);
-    case SampleType::U32:
-      return decode<uint32_t>(bytes, count, swap, out);
-    case SampleType::I64:
-      return decode<int64_t>(bytes, count, swap, out);
-    case SampleType::U64:
-      return decode<uint64_t>(bytes, count, swap, out);
-    case SampleType::F32:
-    case SampleType::F64:
-      return;
-  }
+  visitSampleType(type, [&](auto tag) {
+    using Sample = typename decltype(tag)::type;
+    if constexpr (std::is_integral_v<Sample>) decode<Sample>(bytes, count, swap, out);
+  });
 }
 
 }  // namespace vf::detail

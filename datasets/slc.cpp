@@ -8,6 +8,7 @@
 #include <cctype>
 #include <cmath>
 #include <string>
+#include <type_traits>
 #include <string_view>
 #include <vector>
 
@@ -25,27 +26,21 @@ class HeaderCursor {
   HeaderCursor(const std::vector<unsigned char>& bytes, std::string file)
       : bytes_(bytes), file_(std::move(file)) {}
 
-  long long integer(const char* what) {
-    const std::string token = next(what);
-    std::size_t used = 0;
-    long long value = 0;
-    try {
-      value = std::stoll(token, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != token.size() || token.empty()) {
-      fail(std::string("bad ") + what + " '" + token + "'");
-    }
-    return value;
-  }
+  long long integer(const char* what) { return number<long long>(what); }
+  double real(const char* what) { return number<double>(what); }
 
-  double real(const char* what) {
+  // The next token as a whole number (long long) or a real (double).
+  template <typename T>
+  T number(const char* what) {
     const std::string token = next(what);
     std::size_t used = 0;
-    double value = 0.0;
+    T value = 0;
     try {
-      value = std::stod(token, &used);
+      if constexpr (std::is_integral_v<T>) {
+        value = std::stoll(token, &used);
+      } else {
+        value = std::stod(token, &used);
+      }
     } catch (const std::exception&) {
       used = 0;
     }

@@ -5,8 +5,10 @@
 #include <charconv>
 #include <climits>
 #include <cstring>
+#include <iterator>
 #include <limits>
 #include <system_error>
+#include <type_traits>
 
 #include <zlib.h>
 
@@ -15,24 +17,11 @@
 namespace vf::detail {
 namespace {
 
+// The unsigned integer of N bytes, which byte swaps operate on.
 template <std::size_t N>
-struct UnsignedOfSize;
-template <>
-struct UnsignedOfSize<1> {
-  using Type = uint8_t;
-};
-template <>
-struct UnsignedOfSize<2> {
-  using Type = uint16_t;
-};
-template <>
-struct UnsignedOfSize<4> {
-  using Type = uint32_t;
-};
-template <>
-struct UnsignedOfSize<8> {
-  using Type = uint64_t;
-};
+using UnsignedOfSize = std::conditional_t<
+    N == 1, uint8_t,
+    std::conditional_t<N == 2, uint16_t, std::conditional_t<N == 4, uint32_t, uint64_t>>>;
 
 template <typename U>
 U byteSwap(U v) {
@@ -50,7 +39,7 @@ U byteSwap(U v) {
 // memcpy because file data has no alignment; the two loops keep the common case branch-free.
 template <typename T>
 void decodeAs(const unsigned char* bytes, std::size_t count, bool swap, float* out) {
-  using U = typename UnsignedOfSize<sizeof(T)>::Type;
+  using U = UnsignedOfSize<sizeof(T)>;
   if (!swap) {
     for (std::size_t i = 0; i < count; ++i) {
       T value;
@@ -76,49 +65,14 @@ bool isSpace(char c) {
 }  // namespace
 
 std::size_t sampleBytes(SampleType type) {
-  switch (type) {
-    case SampleType::I8:
-    case SampleType::U8:
-      return 1;
-    case SampleType::I16:
-    case SampleType::U16:
-      return 2;
-    case SampleType::I32:
-    case SampleType::U32:
-    case SampleType::F32:
-      return 4;
-    case SampleType::I64:
-    case SampleType::U64:
-    case SampleType::F64:
-      return 8;
-  }
-  return 1;
+  return visitSampleType(type, [](auto tag) { return sizeof(typename decltype(tag)::type); });
 }
 
 const char* sampleTypeName(SampleType type) {
-  switch (type) {
-    case SampleType::I8:
-      return "int8";
-    case SampleType::U8:
-      return "uint8";
-    case SampleType::I16:
-      return "int16";
-    case SampleType::U16:
-      return "uint16";
-    case SampleType::I32:
-      return "int32";
-    case SampleType::U32:
-      return "uint32";
-    case SampleType::I64:
-      return "int64";
-    case SampleType::U64:
-      return "uint64";
-    case SampleType::F32:
-      return "float32";
-    case SampleType::F64:
-      return "float64";
-  }
-  return "unknown";
+  static constexpr const char* kNames[] = {"int8",   "uint8", "int16",  "uint16",  "int32",
+                                           "uint32", "int64", "uint64", "float32", "float64"};
+  const auto index = static_cast<std::size_t>(type);
+  return index < std::size(kNames) ? kNames[index] : "unknown";
 }
 
 ScalarType closestScalarType(SampleType type) {
@@ -138,28 +92,8 @@ ScalarType closestScalarType(SampleType type) {
 void decodeSamples(const unsigned char* bytes, std::size_t count, SampleType type, bool bigEndian,
                    float* out) {
   const bool swap = bigEndian != (std::endian::native == std::endian::big);
-  switch (type) {
-    case SampleType::I8:
-      return decodeAs<int8_t>(bytes, count, swap, out);
-    case SampleType::U8:
-      return decodeAs<uint8_t>(bytes, count, swap, out);
-    case SampleType::I16:
-      return decodeAs<int16_t>(bytes, count, swap, out);
-    case SampleType::U16:
-      return decodeAs<uint16_t>(bytes, count, swap, out);
-    case SampleType::I32:
-      return decodeAs<int32_t>(bytes, count, swap, out);
-    case SampleType::U32:
-      return decodeAs<uint32_t>(bytes, count, swap, out);
-    case SampleType::I64:
-      return decodeAs<int64_t>(bytes, count, swap, out);
-    case SampleType::U64:
-      return decodeAs<uint64_t>(bytes, count, swap, out);
-    case SampleType::F32:
-      return decodeAs<float>(bytes, count, swap, out);
-    case SampleType::F64:
-      return decodeAs<double>(bytes, count, swap, out);
-  }
+  visitSampleType(
+      type, [&](auto tag) { decodeAs<typename decltype(tag)::type>(bytes, count, swap, out); });
 }
 
 std::size_t checkedVoxelCount(const std::array<long long, 3>& dims, std::size_t bytesPerSample,

@@ -1,12 +1,13 @@
 #pragma once
 // Private to datasets/: the pieces the volume readers share (sample decoding, checked sizes,
-// bounded file reads, inflate, ASCII samples, numbered file names).
+// inflate, ASCII samples, numbered file names; file reads are file_read.h).
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "engine/volume.h"
@@ -15,6 +16,34 @@ namespace vf::detail {
 
 // Sample types as stored in files; every one is converted to float on read.
 enum class SampleType { I8, U8, I16, U16, I32, U32, I64, U64, F32, F64 };
+
+// Calls visit(std::type_identity<T>{}), T the C++ type of the samples, and returns its result.
+template <class Visit>
+decltype(auto) visitSampleType(SampleType type, Visit&& visit) {
+  switch (type) {
+    case SampleType::I8:
+      return visit(std::type_identity<int8_t>{});
+    case SampleType::U8:
+      return visit(std::type_identity<uint8_t>{});
+    case SampleType::I16:
+      return visit(std::type_identity<int16_t>{});
+    case SampleType::U16:
+      return visit(std::type_identity<uint16_t>{});
+    case SampleType::I32:
+      return visit(std::type_identity<int32_t>{});
+    case SampleType::U32:
+      return visit(std::type_identity<uint32_t>{});
+    case SampleType::I64:
+      return visit(std::type_identity<int64_t>{});
+    case SampleType::U64:
+      return visit(std::type_identity<uint64_t>{});
+    case SampleType::F32:
+      return visit(std::type_identity<float>{});
+    case SampleType::F64:
+      break;
+  }
+  return visit(std::type_identity<double>{});
+}
 
 std::size_t sampleBytes(SampleType type);
 const char* sampleTypeName(SampleType type);

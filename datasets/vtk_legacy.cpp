@@ -153,18 +153,13 @@ class LegacyReader {
       const int64_t begin = cellOffsets[c];
       const int64_t size = cellOffsets[c + 1] - begin;
       if (size != needed) {
-        in_.failAt(typesOffset, "cell " + std::to_string(c) + " (" +
-                                    detail::vtkCellTypeName(cellTypes[c]) + ") has " +
-                                    std::to_string(size) + " points, expected " +
-                                    std::to_string(needed));
+        in_.failAt(typesOffset, detail::cellPointCountMessage(c, cellTypes[c], size, needed));
       }
       int32_t ids[8];
       for (int i = 0; i < needed; ++i) {
         const int32_t id = cellIds[static_cast<std::size_t>(begin + i)];
         if (id < 0 || id >= pointCount) {
-          in_.failAt(cellsOffset_, "cell " + std::to_string(c) + ": point index " +
-                                       std::to_string(id) + " is out of range [0, " +
-                                       std::to_string(pointCount) + ")");
+          in_.failAt(cellsOffset_, detail::pointIndexMessage(c, id, pointCount));
         }
         ids[i] = id;
       }

@@ -106,9 +106,7 @@ void readCells(const VtkXmlFile& file, const pugi::xml_node& piece, long long po
     for (std::size_t c = first; c < tets.size(); ++c) {
       for (int32_t& id : tets[c]) {
         if (id < 0 || id >= points) {
-          file.failAtNode(connectivityNode, "cell " + std::to_string(c - first) + ": point index " +
-                                                std::to_string(id) + " is out of range [0, " +
-                                                std::to_string(points) + ")");
+          file.failAtNode(connectivityNode, detail::pointIndexMessage(c - first, id, points));
         }
         id += base;
       }
@@ -135,18 +133,13 @@ void readCells(const VtkXmlFile& file, const pugi::xml_node& piece, long long po
           typesNode, "cell " + std::to_string(c) + ": " + detail::unsupportedCellMessage(types[c]));
     }
     if (end - start != needed) {
-      file.failAtNode(offsetsNode, "cell " + std::to_string(c) + " (" +
-                                       detail::vtkCellTypeName(types[c]) + ") has " +
-                                       std::to_string(end - start) + " points, expected " +
-                                       std::to_string(needed));
+      file.failAtNode(offsetsNode, detail::cellPointCountMessage(c, types[c], end - start, needed));
     }
     int32_t ids[8];
     for (int i = 0; i < needed; ++i) {
       const int32_t id = connectivity[static_cast<std::size_t>(start + i)];
       if (id < 0 || id >= points) {
-        file.failAtNode(connectivityNode, "cell " + std::to_string(c) + ": point index " +
-                                              std::to_string(id) + " is out of range [0, " +
-                                              std::to_string(points) + ")");
+        file.failAtNode(connectivityNode, detail::pointIndexMessage(c, id, points));
       }
       ids[i] = id + base;
     }
