@@ -17,32 +17,25 @@ namespace vf::detail {
 // Sample types as stored in files; every one is converted to float on read.
 enum class SampleType { I8, U8, I16, U16, I32, U32, I64, U64, F32, F64 };
 
+// The C++ types of the samples, in SampleType's order.
+template <class... T>
+struct SampleTypeList {};
+using SampleCppTypes = SampleTypeList<int8_t, uint8_t, int16_t, uint16_t, int32_t, uint32_t,
+                                      int64_t, uint64_t, float, double>;
+
+// Calls visit(std::type_identity<T>{}) for the index-th type of the list, and returns its result.
+template <class Visit, class First, class... Rest>
+decltype(auto) visitSampleTypeAt(std::size_t index, Visit&& visit, SampleTypeList<First, Rest...>) {
+  if constexpr (sizeof...(Rest) > 0) {
+    if (index != 0) return visitSampleTypeAt(index - 1, visit, SampleTypeList<Rest...>{});
+  }
+  return visit(std::type_identity<First>{});
+}
+
 // Calls visit(std::type_identity<T>{}), T the C++ type of the samples, and returns its result.
 template <class Visit>
 decltype(auto) visitSampleType(SampleType type, Visit&& visit) {
-  switch (type) {
-    case SampleType::I8:
-      return visit(std::type_identity<int8_t>{});
-    case SampleType::U8:
-      return visit(std::type_identity<uint8_t>{});
-    case SampleType::I16:
-      return visit(std::type_identity<int16_t>{});
-    case SampleType::U16:
-      return visit(std::type_identity<uint16_t>{});
-    case SampleType::I32:
-      return visit(std::type_identity<int32_t>{});
-    case SampleType::U32:
-      return visit(std::type_identity<uint32_t>{});
-    case SampleType::I64:
-      return visit(std::type_identity<int64_t>{});
-    case SampleType::U64:
-      return visit(std::type_identity<uint64_t>{});
-    case SampleType::F32:
-      return visit(std::type_identity<float>{});
-    case SampleType::F64:
-      break;
-  }
-  return visit(std::type_identity<double>{});
+  return visitSampleTypeAt(static_cast<std::size_t>(type), visit, SampleCppTypes{});
 }
 
 std::size_t sampleBytes(SampleType type);
