@@ -1,10 +1,12 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
-#include <fstream>
 #include <string>
 #include <string_view>
+#include <system_error>
+#include <vector>
 
+#include "datasets/file_read.h"
 #include "datasets/volume_io.h"
 #include "engine/ascii_case.h"
 #include "engine/error.h"
@@ -15,17 +17,25 @@ namespace {
 // A legacy VTK header is a version line, a title of at most 256 characters, ASCII|BINARY and the
 // DATASET line (blank lines may come between), so the first kilobyte tells the dataset type.
 bool vtkHeaderSaysStructuredPoints(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  std::array<char, 1024> buffer{};
-  in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-  const std::string_view head(buffer.data(), static_cast<std::size_t>(in.gcount()));
+  constexpr std::size_t kHeadBytes = 1024;
+  std::error_code error;
+  const std::uintmax_t size = std::filesystem::file_size(path, error);
+  if (error) return false;  // the reader chosen by the extension reports it
+  std::vector<unsigned char> bytes;
+  try {
+    bytes = detail::readFileRange(
+        path, 0, static_cast<std::size_t>(std::min<std::uintmax_t>(size, kHeadBytes)));
+  } catch (const DataError&) {
+    return false;
+  }
+  const bool wholeFile = size < kHeadBytes;
+  const std::string_view head(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   std::size_t pos = 0;
   int line = 0;
   while (pos < head.size()) {
     std::size_t newline = head.find('\n', pos);
     if (newline == std::string_view::npos) {
-      if (!in.eof()) break;  // a line cut off by the buffer proves nothing
+      if (!wholeFile) break;  // a line cut off by the buffer proves nothing
       newline = head.size();
     }
     std::string_view text = head.substr(pos, newline - pos);
