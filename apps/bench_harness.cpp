@@ -272,8 +272,8 @@ LoadedScene loadScene(const SceneSpec& spec, std::size_t index) {
 
 Record optionsRecord(const RenderOptions& options) {
   Record r = Record::object();
-  for (const auto& [key, value] : renderOptionValues(options)) {
-    std::visit([&r, &key](const auto& v) { r[key] = v; }, value);
+  for (const auto& option : renderOptionValues(options)) {
+    std::visit([&r, &option](const auto& v) { r[option.first] = v; }, option.second);
   }
   return r;
 }

@@ -107,8 +107,8 @@ Json statsJson(const RunStats& s) {
 // Every option of the table, set or default, with its JSON type.
 Json optionsJson(const RenderOptions& options) {
   Json j = Json::object();
-  for (const auto& [key, value] : renderOptionValues(options)) {
-    std::visit([&j, &key](const auto& v) { j[key] = v; }, value);
+  for (const auto& option : renderOptionValues(options)) {
+    std::visit([&j, &option](const auto& v) { j[option.first] = v; }, option.second);
   }
   return j;
 }

@@ -13,18 +13,12 @@
 #include <nlohmann/json.hpp>
 
 #include "datasets/volume_io.h"
+#include "engine/ascii_case.h"
 #include "engine/error.h"
 #include "engine/json_text.h"
 
 namespace vf {
 namespace {
-
-std::string lowerExtension(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
 
 // The whole text as a finite double, or nullopt.
 std::optional<double> parseNumber(std::string_view text) {

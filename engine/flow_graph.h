@@ -51,7 +51,13 @@ class FlowGraph {
 
   // Messages make(0) .. make(count - 1), made one at a time as the successors accept them.
   template <class Make>
-  auto source(std::size_t count, Make make, SourceOptions options = {}) {
+  auto source(std::size_t count, Make make) {
+    // An overload, not a default argument: SourceOptions' member initializers are not usable in
+    // a default argument inside the enclosing class (clang rejects it).
+    return source(count, std::move(make), SourceOptions{});
+  }
+  template <class Make>
+  auto source(std::size_t count, Make make, SourceOptions options) {
     using T = std::invoke_result_t<Make&, std::size_t>;
     return Stream<T>{addSource(
         count, [make = std::move(make)](std::size_t i) { return erase(make(i)); },
