@@ -21,6 +21,8 @@
 #include "apps/progress_line.h"
 #include "datasets/scene_loader.h"
 #include "datasets/scene_overrides.h"
+#include "distributed/mpi_runtime.h"
+#include "distributed/rank_render.h"
 #include "engine/atomic_file.h"
 #include "engine/error.h"
 #include "engine/flow_graph.h"
@@ -141,6 +143,104 @@ void checkRenderBudget(const SceneData& data, const RunStats& setupStats, const 
   checkMemoryBudget(bytes, maxBytes, scene.sourceName + ": render (data, setup and images)");
 }
 
+Json rankRowJson(const dist::RankStatsRow& row) {
+  return {{"load_seconds", row.loadSeconds},          {"setup_seconds", row.setupSeconds},
+          {"render_seconds", row.renderSeconds},      {"composite_seconds", row.compositeSeconds},
+          {"wait_seconds", row.waitSeconds},          {"bytes_sent", row.bytesSent},
+          {"messages_sent", row.messagesSent},        {"peak_rss_bytes", row.peakResidentBytes},
+          {"rank_volume_bytes", row.rankVolumeBytes}, {"tiles", row.tiles}};
+}
+
+// 1 - mean / max of one figure over the ranks (0 when every rank took no time).
+double imbalance(const std::vector<dist::RankStatsRow>& rows, double dist::RankStatsRow::*field) {
+  double sum = 0.0, most = 0.0;
+  for (const auto& r : rows) {
+    sum += r.*field;
+    most = std::max(most, r.*field);
+  }
+  return most > 0.0 ? 1.0 - sum / static_cast<double>(rows.size()) / most : 0.0;
+}
+
+// The same render on every MPI rank (distributed/rank_render.h); rank 0 writes the frames, all
+// renamed into place only once every frame is written, and the stats.
+void runRenderOnRanks(const RenderArgs& args, const Scene& scene, const RenderOptions& options) {
+  dist::RankRequest request;
+  request.scene = scene;
+  request.builtInScene = args.scene.empty();
+  request.options = options;
+  std::string sceneText = "<built-in>";
+  if (!args.scene.empty()) {
+    std::ifstream in(args.scene, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    sceneText = text.str();
+  }
+  request.agreement = sceneText + "\n" + optionsJson(options).dump() + "\n" +
+                      std::to_string(scene.widthPx) + "x" + std::to_string(scene.heightPx) + " " +
+                      std::to_string(args.frames) + " " + std::to_string(args.orbitDeg);
+  const int frames = args.frames;
+  request.cameras = [&](const Camera& camera) {
+    std::vector<Camera> cameras;
+    for (int f = 0; f < frames; ++f) {
+      cameras.push_back(frames == 1 ? camera : orbit(camera, args.orbitDeg * f / frames));
+    }
+    return cameras;
+  };
+  const std::filesystem::path output = args.output;
+  dist::renderOnRanks(request, [&](const dist::RankResult& result) {
+    std::vector<std::unique_ptr<AtomicFile>> files;
+    for (int f = 0; f < frames; ++f) {
+      files.push_back(std::make_unique<AtomicFile>(framePath(output, f, frames)));
+      writeImageFile(result.images[static_cast<std::size_t>(f)], files.back()->temporaryPath());
+    }
+    double total = 0.0;
+    for (const double seconds : result.frameSeconds) total += seconds;
+    std::unique_ptr<AtomicFile> statsFile;
+    if (!args.stats.empty()) {
+      Json j;
+      j["scene"] = scene.sourceName;
+      j["image"] = {{"width", scene.widthPx}, {"height", scene.heightPx}};
+      j["options"] = optionsJson(options);
+      j["threads"] = maxConcurrency();
+      j["ranks"] = result.ranks;
+      if (result.tets > 0) j["data"] = {{"tets", result.tets}};
+      if (result.voxels > 0) j["data"] = {{"voxels", result.voxels}};
+      j["setup"] = statsJson(result.setupStats);
+      Json frameList = Json::array();
+      for (int f = 0; f < frames; ++f) {
+        Json fj = statsJson(result.frameStats[static_cast<std::size_t>(f)]);
+        fj["file"] = framePath(output, f, frames).string();
+        fj["render_seconds"] = result.frameSeconds[static_cast<std::size_t>(f)];
+        frameList.push_back(fj);
+      }
+      j["frames"] = frameList;
+      Json rows = Json::array();
+      for (std::size_t r = 0; r < result.rankRows.size(); ++r) {
+        Json row = rankRowJson(result.rankRows[r]);
+        row["rank"] = r;
+        rows.push_back(row);
+      }
+      j["rank_stats"] = rows;
+      j["summary"] = {
+          {"frames", frames},
+          {"mean_render_seconds", total / frames},
+          {"rank_render_imbalance", imbalance(result.rankRows, &dist::RankStatsRow::renderSeconds)},
+          {"peak_rss_bytes", peakResidentBytes()}};
+      statsFile = std::make_unique<AtomicFile>(args.stats);
+      std::ofstream out(statsFile->temporaryPath(), std::ios::binary);
+      out << j.dump(2) << "\n";
+      out.flush();
+      if (!out) throw DataError(args.stats + ": cannot write");
+    }
+    for (auto& file : files) file->commit();
+    if (statsFile) statsFile->commit();
+    std::cout << "volflow: wrote " << framePath(output, 0, frames).string()
+              << (frames > 1 ? " ... " + framePath(output, frames - 1, frames).string() : "")
+              << " (" << scene.widthPx << "x" << scene.heightPx << ", " << toString(options.method)
+              << ", " << result.ranks << " ranks, " << total / frames << " s per frame)\n";
+  });
+}
+
 void runRender(const RenderArgs& args) {
   if (args.frames < 1) throw UsageError("--frames must be at least 1");
   if (!std::isfinite(args.orbitDeg)) throw UsageError("--orbit must be a finite number of degrees");
@@ -168,6 +268,11 @@ void runRender(const RenderArgs& args) {
   }
   validateImageSize(scene.widthPx, scene.heightPx, scene.sourceName);
   scene.render = options;  // the loader honours options.maxMemoryBytes
+  if (options.distribute != DistributeMode::Off && dist::launchedByMpi()) {
+    runRenderOnRanks(args, scene, options);  // checks the request on every rank, reports once
+    return;
+  }
+  dist::checkDistributable(scene, args.scene.empty(), options);
 
   const ThreadLimit threadLimit(options.threads);
   const Stopwatch loadWatch;

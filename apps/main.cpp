@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "apps/commands.h"
+#include "distributed/communicator.h"
 #include "engine/error.h"
 
 int main(int argc, char** argv) {
@@ -22,6 +23,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     root.exit(e);
     return 2;
+  } catch (const vf::dist::RankFailure& e) {
+    // Every rank of a distributed run gets it; rank 0 alone prints it.
+    if (e.reportHere()) std::cerr << "volflow: error: " << e.what() << "\n";
+    return e.usageError() ? 2 : 1;
   } catch (const vf::UsageError& e) {
     std::cerr << "volflow: usage error: " << e.what() << "\n";
     return 2;

@@ -1,7 +1,8 @@
 # The distributed layer: ranks, compositing across ranks, and the distributed render runtime.
 # mpi_runtime.cpp is the one file that includes MPI; without VF_MPI, mpi_absent.cpp stands in
 # (a run under a launcher is then refused, a run without one renders on one node).
-set(VF_DISTRIBUTED_SOURCES communicator.cpp compositor.cpp mpi_launch.cpp over_fold.cpp
+set(VF_DISTRIBUTED_SOURCES communicator.cpp compositor.cpp data_mode.cpp image_mode.cpp
+                           kd_split.cpp mpi_launch.cpp over_fold.cpp rank_render.cpp
                            virtual_ranks.cpp)
 if(VF_MPI)
   list(APPEND VF_DISTRIBUTED_SOURCES mpi_runtime.cpp)

@@ -79,6 +79,14 @@ class ByteWriter {
     bytes_.resize(at + count * sizeof(T));
     if (count > 0) std::memcpy(bytes_.data() + at, values, count * sizeof(T));
   }
+  // Values without a count (the reader knows how many).
+  template <class T>
+  void putRaw(const T* values, std::size_t count) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const std::size_t at = bytes_.size();
+    bytes_.resize(at + count * sizeof(T));
+    if (count > 0) std::memcpy(bytes_.data() + at, values, count * sizeof(T));
+  }
   void putString(const std::string& s) { putArray(s.data(), s.size()); }
   Bytes take() { return std::move(bytes_); }
 

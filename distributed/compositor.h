@@ -20,6 +20,7 @@
 
 #include "distributed/communicator.h"
 #include "engine/image.h"
+#include "engine/render_options.h"
 
 namespace vf::dist {
 
@@ -46,8 +47,6 @@ struct CompositeFrame {
   // order (convex, disjoint boxes per rank, as the k-d split gives).
   std::vector<int> rankOrder;
 };
-
-enum class CompositeSchedule { Exact, Sepia };
 
 class Compositor {
  public:

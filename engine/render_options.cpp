@@ -80,7 +80,9 @@ bool readsIntegrator(const RenderOptions& o, DataKind d) {
   return meshMethod(o.method) && !(o.method == MethodKind::Reference && d == DataKind::Volume);
 }
 bool tiled(const RenderOptions& o) {
-  return o.method == MethodKind::ZSweep || o.method == MethodKind::Raycast;
+  // --distribute image deals the tile grid to the ranks, whatever the method.
+  return o.method == MethodKind::ZSweep || o.method == MethodKind::Raycast ||
+         o.distribute == DistributeMode::Image;
 }
 
 template <NamedEnum E>
@@ -114,7 +116,8 @@ constexpr OptionSpec kRenderOptions[] = {
      [](const RenderOptions& o) -> OptionValue {
        return static_cast<long long>(o.maxMemoryBytes);
      }},
-    {"tiles", "--tiles", "Tile grid, e.g. 16x16 (clears tile_size)", nullptr, "zsweep, raycast",
+    {"tiles", "--tiles", "Tile grid, e.g. 16x16 (clears tile_size)", nullptr,
+     "zsweep, raycast, --distribute image",
      [](const RenderOptions& o, DataKind) { return tiled(o); },
      [](RenderOptions& o, const OptionText& t) {
        const std::vector<int> g = t.grid(2);
@@ -124,7 +127,8 @@ constexpr OptionSpec kRenderOptions[] = {
        return gridText({o.tiles.tilesX, o.tiles.tilesY});
      }},
     {"tile_size", "--tile-size", "Square tiles of N pixels, overriding the grid (0: the grid)",
-     nullptr, "zsweep, raycast", [](const RenderOptions& o, DataKind) { return tiled(o); },
+     nullptr, "zsweep, raycast, --distribute image",
+     [](const RenderOptions& o, DataKind) { return tiled(o); },
      [](RenderOptions& o, const OptionText& t) {
        o.tiles.tileSizePx = static_cast<int>(t.integer(0, 16384));
      },
@@ -243,6 +247,19 @@ constexpr OptionSpec kRenderOptions[] = {
      "bricks", [](const RenderOptions& o, DataKind) { return o.method == MethodKind::Bricks; },
      [](RenderOptions& o, const OptionText& t) { o.bricks.halo = t.boolean(); },
      [](const RenderOptions& o) -> OptionValue { return o.bricks.halo; }},
+    {"distribute", "--distribute",
+     "Across MPI ranks under mpirun: image (each rank renders a share of the tiles), data (each "
+     "rank holds a box of a volume's bricks); without mpirun, the one-node image",
+     choicesOf<DistributeMode>, "every method (data: bricks)",
+     [](const RenderOptions&, DataKind) { return true; },
+     [](RenderOptions& o, const OptionText& t) { o.distribute = t.choice<DistributeMode>(); },
+     [](const RenderOptions& o) -> OptionValue { return std::string(toString(o.distribute)); }},
+    {"composite", "--composite",
+     "How the ranks composite: exact (direct send), sepia (a pipeline through the ranks)",
+     choicesOf<CompositeSchedule>, "--distribute data",
+     [](const RenderOptions& o, DataKind) { return o.distribute == DistributeMode::Data; },
+     [](RenderOptions& o, const OptionText& t) { o.composite = t.choice<CompositeSchedule>(); },
+     [](const RenderOptions& o) -> OptionValue { return std::string(toString(o.composite)); }},
 };
 
 }  // namespace

@@ -22,6 +22,11 @@ enum class BvhQuality { Low, Medium, High };
 // What a scene holds; whether a method reads an option may depend on it (the reference reads
 // `step` for volumes and `integrator` for meshes).
 enum class DataKind { Mesh, Volume };
+// Across MPI ranks (distributed/): off, every rank renders a share of the tiles (image), or every
+// rank holds a box of the volume's bricks (data).
+enum class DistributeMode { Off, Image, Data };
+// How ranks composite their sub-images in data mode (distributed/compositor.h).
+enum class CompositeSchedule { Exact, Sepia };
 
 // One name table per enum: parsing, toString and the help's list of choices read it. Adding a
 // value to an enum is one row here (and its case in the enum's factory).
@@ -61,6 +66,17 @@ template <>
 struct EnumNames<BvhQuality> {
   static constexpr EnumName<BvhQuality> table[] = {
       {BvhQuality::Low, "low"}, {BvhQuality::Medium, "medium"}, {BvhQuality::High, "high"}};
+};
+template <>
+struct EnumNames<DistributeMode> {
+  static constexpr EnumName<DistributeMode> table[] = {{DistributeMode::Off, "off"},
+                                                       {DistributeMode::Image, "image"},
+                                                       {DistributeMode::Data, "data"}};
+};
+template <>
+struct EnumNames<CompositeSchedule> {
+  static constexpr EnumName<CompositeSchedule> table[] = {{CompositeSchedule::Exact, "exact"},
+                                                          {CompositeSchedule::Sepia, "sepia"}};
 };
 template <>
 struct EnumNames<DataKind> {
@@ -164,6 +180,8 @@ struct RenderOptions {
   ZSweepOptions zsweep;
   RaycastOptions raycast;
   BrickOptions bricks;
+  DistributeMode distribute = DistributeMode::Off;  // acts only under an MPI launcher
+  CompositeSchedule composite = CompositeSchedule::Exact;
   std::vector<GivenOption> given;  // in the order set; a key set again keeps its latest source
 };
 

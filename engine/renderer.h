@@ -1,6 +1,7 @@
 #pragma once
 // Render methods: view-independent setup once, then frames.
 #include <memory>
+#include <vector>
 
 #include "engine/camera.h"
 #include "engine/image.h"
@@ -22,12 +23,25 @@ struct SceneData {
   Bounds3 bounds;
 };
 
+// A half-open pixel rectangle [x0, x1) x [y0, y1) of a frame.
+struct ImageTile {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+};
+
 class Renderer {
  public:
   virtual ~Renderer() = default;
   // Renders one frame with the threads of the calling arena. Adds per-phase times and counts to
   // stats. Must not depend on the thread count or scheduling (bit for bit).
   virtual Image renderFrame(const View& view, RunStats& stats) const = 0;
+  // Renders only the pixels of `tiles` (disjoint rectangles inside the frame, rendered in the
+  // given order, e.g. costliest first); the other pixels are transparent. Every pixel of a tile
+  // is bit for bit the pixel renderFrame gives, so ranks can share a frame's tiles. Throws
+  // UsageError for a method that cannot render a part of the frame.
+  virtual Image renderTiles(const View& view, const std::vector<ImageTile>& tiles,
+                            RunStats& stats) const;
 };
 
 // The factory, makeRenderer, is in passes/render_methods.h.

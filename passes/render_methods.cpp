@@ -5,6 +5,12 @@
 
 namespace vf {
 
+Image Renderer::renderTiles(const View&, const std::vector<ImageTile>&, RunStats&) const {
+  throw UsageError(
+      "this render method renders whole frames only (a share of the frame's tiles: "
+      "zsweep and bricks)");
+}
+
 std::unique_ptr<Renderer> makeRenderer(const SceneData& data, const RenderOptions& options,
                                        RunStats& setupStats) {
   const bool isMesh = data.mesh != nullptr;

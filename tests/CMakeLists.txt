@@ -7,6 +7,10 @@ target_compile_definitions(vf_test_support PUBLIC VF_SOURCE_DIR="${PROJECT_SOURC
 vf_target_defaults(vf_test_support)
 
 file(GLOB_RECURSE VF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+# The mpirun tests need the MPI runtime and a launcher.
+if(NOT VF_MPI)
+  list(FILTER VF_TEST_SOURCES EXCLUDE REGEX "/mpirun_test\\.cpp$")
+endif()
 # The ThreadSanitizer build (the tsan preset) registers only the tests that run threads: the graph
 # runtime and every render method at several thread counts. They run with the ITT collector that
 # makes oneTBB's hand-overs visible to TSan (tests/tsan/itt_tsan.cpp) and the suppressions for the
@@ -61,8 +65,16 @@ foreach(source ${VF_TEST_SOURCES})
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES LABELS ${group} TIMEOUT 900)
   else()
+    # An mpirun test bounds each launch with `timeout 60` too; a hang fails, never blocks.
+    set(timeout 600)
+    if(name STREQUAL mpirun_test)
+      set(timeout 240)
+    endif()
     gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                         PROPERTIES LABELS ${group} TIMEOUT 600)
+                         PROPERTIES LABELS ${group} TIMEOUT ${timeout})
   endif()
 endforeach()
 add_subdirectory(fuzz)
+if(TARGET mpirun_test)
+  target_compile_definitions(mpirun_test PRIVATE VF_MPIEXEC="${VF_MPIEXEC}")
+endif()

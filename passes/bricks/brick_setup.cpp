@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <string>
 
 #include "engine/error.h"
@@ -12,15 +13,11 @@
 namespace vf::detail {
 namespace {
 
-void validateVolume(const Volume& volume) {
+void validateGeometry(const Volume& volume) {
   const glm::ivec3 d = volume.dims;
   if (d.x < 1 || d.y < 1 || d.z < 1) {
     throw DataError("volume: dims " + std::to_string(d.x) + "x" + std::to_string(d.y) + "x" +
                     std::to_string(d.z) + " must be at least 1 along every axis");
-  }
-  if (volume.voxels.size() != volume.voxelCount()) {
-    throw DataError("volume: holds " + std::to_string(volume.voxels.size()) +
-                    " voxels, its dims need " + std::to_string(volume.voxelCount()));
   }
   for (int a = 0; a < 3; ++a) {
     if (!(volume.spacing[a] > 0.0) || !std::isfinite(volume.spacing[a])) {
@@ -30,10 +27,17 @@ void validateVolume(const Volume& volume) {
   }
 }
 
+void validateVoxelCount(const Volume& volume) {
+  if (volume.voxels.size() != volume.voxelCount()) {
+    throw DataError("volume: holds " + std::to_string(volume.voxels.size()) +
+                    " voxels, its dims need " + std::to_string(volume.voxelCount()));
+  }
+}
+
 }  // namespace
 
-BrickGrid buildBricks(const Volume& volume, glm::ivec3 counts, bool halo) {
-  validateVolume(volume);
+BrickGrid layoutBricks(const Volume& volume, glm::ivec3 counts, bool halo) {
+  validateGeometry(volume);
   if (counts.x < 1 || counts.y < 1 || counts.z < 1) {
     throw UsageError("bricks: the brick count must be at least 1 along every axis");
   }
@@ -82,33 +86,56 @@ BrickGrid buildBricks(const Volume& volume, glm::ivec3 counts, bool halo) {
           b.dataLo[a] = first;
           b.dataDims[a] = end - first + 1;
         }
-        if (grid.emptyBox) continue;
-        b.voxels.resize(static_cast<std::size_t>(b.dataDims.x) * b.dataDims.y * b.dataDims.z);
-        float lo = std::numeric_limits<float>::infinity();
-        float hi = -std::numeric_limits<float>::infinity();
-        std::size_t out = 0;
-        for (int k = 0; k < b.dataDims.z; ++k) {
-          for (int j = 0; j < b.dataDims.y; ++j) {
-            for (int i = 0; i < b.dataDims.x; ++i) {
-              const float v = volume.at(b.dataLo.x + i, b.dataLo.y + j, b.dataLo.z + k);
-              b.voxels[out++] = v;
-              if (std::isfinite(v)) {
-                lo = std::min(lo, v);
-                hi = std::max(hi, v);
-              }
-            }
-          }
-        }
-        if (lo <= hi) {
-          // A trilinear value is a convex combination of voxels but is rounded in float; widen
-          // by a relative 1e-5 (many ulps) so that skipping a brick can never drop a sample.
-          const float pad = 1e-5f * std::max({std::fabs(lo), std::fabs(hi), 1e-30f});
-          b.minValue = lo - pad;
-          b.maxValue = hi + pad;
-        }
       }
     }
   }
+  return grid;
+}
+
+void fillBricks(BrickGrid& grid, const Volume& part, glm::ivec3 partLo,
+                const std::vector<char>* wanted) {
+  validateVoxelCount(part);
+  if (grid.emptyBox) return;
+  for (std::size_t index = 0; index < grid.bricks.size(); ++index) {
+    if (wanted != nullptr && !(*wanted)[index]) continue;
+    Brick& b = grid.bricks[index];
+    const glm::ivec3 from = b.dataLo - partLo;
+    for (int a = 0; a < 3; ++a) {
+      if (from[a] < 0 || from[a] + b.dataDims[a] > part.dims[a]) {
+        throw std::logic_error("bricks: a volume part lacks voxels of a brick it should fill");
+      }
+    }
+    b.voxels.resize(static_cast<std::size_t>(b.dataDims.x) * b.dataDims.y * b.dataDims.z);
+    float lo = std::numeric_limits<float>::infinity();
+    float hi = -std::numeric_limits<float>::infinity();
+    std::size_t out = 0;
+    for (int k = 0; k < b.dataDims.z; ++k) {
+      for (int j = 0; j < b.dataDims.y; ++j) {
+        for (int i = 0; i < b.dataDims.x; ++i) {
+          const float v = part.at(from.x + i, from.y + j, from.z + k);
+          b.voxels[out++] = v;
+          if (std::isfinite(v)) {
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+          }
+        }
+      }
+    }
+    if (lo <= hi) {
+      // A trilinear value is a convex combination of voxels but is rounded in float; widen
+      // by a relative 1e-5 (many ulps) so that skipping a brick can never drop a sample.
+      const float pad = 1e-5f * std::max({std::fabs(lo), std::fabs(hi), 1e-30f});
+      b.minValue = lo - pad;
+      b.maxValue = hi + pad;
+    }
+  }
+}
+
+BrickGrid buildBricks(const Volume& volume, glm::ivec3 counts, bool halo) {
+  validateGeometry(volume);
+  validateVoxelCount(volume);
+  BrickGrid grid = layoutBricks(volume, counts, halo);
+  fillBricks(grid, volume, glm::ivec3(0), nullptr);
   return grid;
 }
 
@@ -160,11 +187,19 @@ FloatTransfer::FloatTransfer(const TransferFunction& tf) {
 
 BricksSetup makeBricksSetup(const Volume& volume, const TransferFunction& tf,
                             const BrickOptions& options) {
+  return makeBricksSetup(
+      buildBricks(volume, glm::ivec3(options.bricksX, options.bricksY, options.bricksZ),
+                  options.halo),
+      tf, options);
+}
+
+BricksSetup makeBricksSetup(BrickGrid grid, const TransferFunction& tf,
+                            const BrickOptions& options) {
   BricksSetup setup;
-  setup.grid = buildBricks(volume, glm::ivec3(options.bricksX, options.bricksY, options.bricksZ),
-                           options.halo);
+  setup.grid = std::move(grid);
   setup.transfer = FloatTransfer(tf);
-  const double minSpacing = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
+  const glm::dvec3 spacing = setup.grid.spacing;
+  const double minSpacing = std::min({spacing.x, spacing.y, spacing.z});
   if (!(options.stepVoxels > 0.0) || !std::isfinite(options.stepVoxels)) {
     throw UsageError("bricks: the step must be positive and finite");
   }

@@ -25,12 +25,12 @@ struct Piece {
 namespace detail {
 
 Image renderBricksFrame(const BricksSetup& setup, const View& view, BlendSchedule schedule,
-                        RunStats& stats) {
+                        RunStats& stats, const std::vector<PixelRect>* clips) {
   const Stopwatch orderWatch;
   const std::vector<int> order = visibilityOrder(setup.grid, view);
   stats.add("visibility_order", orderWatch.seconds());
 
-  std::vector<SubImage> subs = allocateSubImages(setup, view, order, true, stats);
+  std::vector<SubImage> subs = allocateSubImages(setup, view, order, true, stats, clips);
   Image frame(view.widthPx(), view.heightPx());
   const int strips = (frame.height + kStripRows - 1) / kStripRows;
   // Front sub-images first, so that every strip can start blending early.
@@ -90,6 +90,20 @@ class BricksRenderer final : public Renderer {
 
   Image renderFrame(const View& view, RunStats& stats) const override {
     return detail::renderBricksFrame(setup_, view, blend_, stats);
+  }
+
+  // A pixel's value depends only on its ray and the bricks' order, so the sub-images of a share
+  // of the frame are the whole sub-images' pixels there.
+  Image renderTiles(const View& view, const std::vector<ImageTile>& tiles,
+                    RunStats& stats) const override {
+    std::vector<detail::PixelRect> clips;
+    for (const ImageTile& t : tiles) {
+      if (t.x0 < 0 || t.y0 < 0 || t.x1 > view.widthPx() || t.y1 > view.heightPx()) {
+        throw UsageError("bricks: a tile lies outside the frame");
+      }
+      clips.push_back({t.x0, t.y0, t.x1, t.y1});
+    }
+    return detail::renderBricksFrame(setup_, view, blend_, stats, &clips);
   }
 
  private:

@@ -70,6 +70,15 @@ struct BrickGrid {
 // (dims - 1) is clamped to it (at least 1). Throws DataError for an inconsistent volume (voxel
 // count, non-positive spacing) and UsageError for a count < 1.
 BrickGrid buildBricks(const Volume& volume, glm::ivec3 counts, bool halo);
+// The two steps of buildBricks, for a volume held in parts (one per rank). layoutBricks: the grid
+// of the volume's geometry (dims, spacing, origin; its voxels are not read), every brick's region
+// and the voxels it will hold, no voxels yet. fillBricks: copies into each brick with wanted[i]
+// (every brick when wanted is null) its voxels and value range from `part`, which holds the
+// volume's voxels [partLo, partLo + part.dims) and must hold every voxel those bricks hold; the
+// other bricks stay without voxels and with an empty range. Throws as buildBricks.
+BrickGrid layoutBricks(const Volume& geometry, glm::ivec3 counts, bool halo);
+void fillBricks(BrickGrid& grid, const Volume& part, glm::ivec3 partLo,
+                const std::vector<char>* wanted);
 
 // visibility_order.cpp. Every brick index once, front to back for this view: a brick that any ray
 // meets before another comes first. Perspective and parallel, eye inside the grid too.
@@ -179,6 +188,9 @@ struct BricksSetup {
 // brick_setup.cpp. Throws DataError / UsageError as buildBricks.
 BricksSetup makeBricksSetup(const Volume& volume, const TransferFunction& tf,
                             const BrickOptions& options);
+// The same for a grid already built (layoutBricks + fillBricks); a brick without voxels is empty.
+BricksSetup makeBricksSetup(BrickGrid grid, const TransferFunction& tf,
+                            const BrickOptions& options);
 
 // One ray's sample lattice, a function of the pixel only (never of the bricking): samples at
 // t_k = t0 + k * dt for k = 0 .. count - 1 (the t_k < t1), where [t0, t1) is the ray's interval in
@@ -250,17 +262,21 @@ std::int64_t castBrickRows(const BricksSetup& setup, const View& view, SubImage&
 
 // cast_brick.cpp. The sub-images of the bricks in `order` that can show, in that order, their
 // pixels allocated but not cast: bricks marked empty are skipped when skipEmpty, and bricks
-// without footprint left out. Counts "bricks_cast" and "bricks_skipped" into stats.
+// without footprint left out. Counts "bricks_cast" and "bricks_skipped" into stats. With clips
+// (disjoint rectangles), a brick gets one sub-image per clip its footprint meets, holding only
+// the footprint inside the clip; cast, its pixels are those of the unclipped sub-image.
 std::vector<SubImage> allocateSubImages(const BricksSetup& setup, const View& view,
                                         const std::vector<int>& order, bool skipEmpty,
-                                        RunStats& stats);
+                                        RunStats& stats,
+                                        const std::vector<PixelRect>* clips = nullptr);
 
 // cast_brick.cpp. The brick casting pass on its own: allocates and casts the sub-image of every
 // brick in `order` (skipping bricks marked empty when skipEmpty), in parallel over bands of
 // footprint rows. Returns the sub-images in `order`. Adds "brick_casting" time and "samples" etc.
 // to stats.
 std::vector<SubImage> castBricks(const BricksSetup& setup, const View& view,
-                                 const std::vector<int>& order, bool skipEmpty, RunStats& stats);
+                                 const std::vector<int>& order, bool skipEmpty, RunStats& stats,
+                                 const std::vector<PixelRect>* clips = nullptr);
 
 // The associative premultiplied over: front over back (Porter-Duff; Sepia-2 section 3.2).
 inline glm::vec4 over(const glm::vec4& front, const glm::vec4& back) {
@@ -295,7 +311,9 @@ Image blendTree(const std::vector<const SubImage*>& ordered, int widthPx, int he
 // each strip blends a sub-image as soon as it and every sub-image in front of it in that strip are
 // cast (`schedule`: through the pipeline's stages, or as the tree once all of them are). The same
 // image, bit for bit, as castBricks followed by blendPipeline or blendTree.
+// With clips, only the pixels inside them are cast and blended (allocateSubImages), the others
+// stay transparent; with the pipeline schedule those pixels are bit for bit the whole frame's.
 Image renderBricksFrame(const BricksSetup& setup, const View& view, BlendSchedule schedule,
-                        RunStats& stats);
+                        RunStats& stats, const std::vector<PixelRect>* clips = nullptr);
 
 }  // namespace vf::detail

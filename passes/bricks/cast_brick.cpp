@@ -292,7 +292,7 @@ std::int64_t castBrickRows(const BricksSetup& setup, const View& view, SubImage&
 
 std::vector<SubImage> allocateSubImages(const BricksSetup& setup, const View& view,
                                         const std::vector<int>& order, bool skipEmpty,
-                                        RunStats& stats) {
+                                        RunStats& stats, const std::vector<PixelRect>* clips) {
   std::vector<SubImage> subs;
   std::int64_t skipped = 0;
   for (int b : order) {
@@ -300,15 +300,26 @@ std::vector<SubImage> allocateSubImages(const BricksSetup& setup, const View& vi
       ++skipped;
       continue;
     }
-    const PixelRect rect =
+    const PixelRect footprint =
         brickFootprint(setup.grid, setup.grid.bricks[static_cast<std::size_t>(b)], view);
-    if (rect.empty()) continue;
-    SubImage sub;
-    sub.brick = b;
-    sub.rect = rect;
-    // Uninitialized on purpose: the casting pass writes every pixel of the footprint.
-    sub.pixels.reset(new glm::vec4[static_cast<std::size_t>(rect.width()) * rect.height()]);
-    subs.push_back(std::move(sub));
+    if (footprint.empty()) continue;
+    auto add = [&](const PixelRect& rect) {
+      SubImage sub;
+      sub.brick = b;
+      sub.rect = rect;
+      // Uninitialized on purpose: the casting pass writes every pixel of the footprint.
+      sub.pixels.reset(new glm::vec4[static_cast<std::size_t>(rect.width()) * rect.height()]);
+      subs.push_back(std::move(sub));
+    };
+    if (clips == nullptr) {
+      add(footprint);
+      continue;
+    }
+    for (const PixelRect& c : *clips) {
+      const PixelRect r{std::max(c.x0, footprint.x0), std::max(c.y0, footprint.y0),
+                        std::min(c.x1, footprint.x1), std::min(c.y1, footprint.y1)};
+      if (!r.empty()) add(r);
+    }
   }
   stats.count("bricks_cast", static_cast<std::int64_t>(subs.size()));
   stats.count("bricks_skipped", skipped);
@@ -316,8 +327,9 @@ std::vector<SubImage> allocateSubImages(const BricksSetup& setup, const View& vi
 }
 
 std::vector<SubImage> castBricks(const BricksSetup& setup, const View& view,
-                                 const std::vector<int>& order, bool skipEmpty, RunStats& stats) {
-  std::vector<SubImage> subs = allocateSubImages(setup, view, order, skipEmpty, stats);
+                                 const std::vector<int>& order, bool skipEmpty, RunStats& stats,
+                                 const std::vector<PixelRect>* clips) {
+  std::vector<SubImage> subs = allocateSubImages(setup, view, order, skipEmpty, stats, clips);
   // Messages are bands of footprint rows, so that even one brick keeps every thread busy.
   constexpr int kBandRows = 4;
   struct Band {

@@ -132,6 +132,28 @@ class ZSweepRenderer final : public Renderer {
   }
 
   Image renderFrame(const View& view, RunStats& stats) const override {
+    return render(view, makeTiles(view.widthPx(), view.heightPx(), options_.tiles), true, stats);
+  }
+
+  // The tile grid does not change a bit of the image (README.md, early compositing), so a share
+  // of the frame is rendered with its rectangles as the tiles.
+  Image renderTiles(const View& view, const std::vector<ImageTile>& shares,
+                    RunStats& stats) const override {
+    std::vector<TileRect> tiles;
+    for (const ImageTile& t : shares) {
+      if (t.x0 < 0 || t.y0 < 0 || t.x1 > view.widthPx() || t.y1 > view.heightPx() || t.x1 <= t.x0 ||
+          t.y1 <= t.y0) {
+        throw UsageError("zsweep: a tile lies outside the frame or is empty");
+      }
+      tiles.push_back(TileRect{t.x0, t.y0, t.x1, t.y1});
+    }
+    return render(view, tiles, false, stats);
+  }
+
+ private:
+  // Renders the tiles (wholeFrame: they cover the frame; else the other pixels are cleared).
+  Image render(const View& view, const std::vector<TileRect>& tiles, bool wholeFrame,
+               RunStats& stats) const {
     const Stopwatch frameWatch;
     const SpareSetup spare(*this);
     detail::FrameSetup& setup = *spare.setup;
@@ -139,7 +161,6 @@ class ZSweepRenderer final : public Renderer {
                                             view, walk_};
     detail::FaceSetup faceSetup(setupInput, setup);
 
-    const std::vector<TileRect> tiles = makeTiles(view.widthPx(), view.heightPx(), options_.tiles);
     TileBuffers buffers;
     PerThread<SweepCounters> counters;
     // Every pixel is written by its tile; huge pages spare a frame-sized run of page faults.
@@ -147,6 +168,7 @@ class ZSweepRenderer final : public Renderer {
     image.width = view.widthPx();
     image.height = view.heightPx();
     resizeLarge(image.pixels, static_cast<std::size_t>(image.width) * image.height);
+    if (!wholeFrame) std::fill(image.pixels.begin(), image.pixels.end(), glm::vec4(0.0f));
 
     const detail::TileContext context{
         setup,       *data_.mesh, *data_.topology, walk_,
@@ -236,7 +258,6 @@ class ZSweepRenderer final : public Renderer {
     return image;
   }
 
- private:
   // Face setup storage of a frame, taken from the renderer's spares and returned after the frame,
   // so that consecutive frames reuse it instead of faulting in fresh pages each time.
   struct SpareSetup {

@@ -59,6 +59,8 @@ const std::map<std::string, std::string> kSamples = {
     {"step", "0.5"},
     {"blend", "tree"},
     {"brick_halo", "off"},
+    {"distribute", "data"},
+    {"composite", "sepia"},
 };
 
 TEST(RenderOptionTable, KeysAreUniqueAndEveryOneIsListed) {

@@ -1,0 +1,157 @@
+#include "distributed/rank_render.h"
+
+#include <memory>
+
+#include "datasets/scene_loader.h"
+#include "distributed/communicator.h"
+#include "distributed/mpi_runtime.h"
+#include "distributed/rank_renderers.h"
+#include "engine/error.h"
+#include "engine/flow_graph.h"
+#include "engine/renderer.h"
+#include "engine/threads.h"
+#include "passes/render_methods.h"
+
+namespace vf::dist {
+namespace {
+
+// Every rank compares its request's hash with rank 0's.
+void checkAgreement(Communicator& comm, std::uint64_t hash) {
+  ByteWriter w;
+  w.put(hash);
+  const std::vector<Bytes> all = allGather(comm, w.take());
+  int differing = -1;
+  ByteReader root(all[0]);
+  const std::uint64_t rootHash = root.get<std::uint64_t>();
+  for (int r = 1; r < comm.size() && differing < 0; ++r) {
+    ByteReader reader(all[static_cast<std::size_t>(r)]);
+    if (reader.get<std::uint64_t>() != rootHash) differing = r;
+  }
+  if (differing >= 0) {
+    throw RankFailure("rank " + std::to_string(differing) + " of " + std::to_string(comm.size()) +
+                          " runs a different scene or different options than rank 0 (every "
+                          "rank must run the same command on the same scene file)",
+                      comm.rank() == 0, true);
+  }
+}
+
+Bytes rowBytes(const RankStatsRow& row) {
+  ByteWriter w;
+  w.put(row);
+  return w.take();
+}
+
+}  // namespace
+
+void checkDistributable(const Scene& scene, bool builtInScene, const RenderOptions& options) {
+  if (options.distribute == DistributeMode::Off) return;
+  if (options.bricks.blend == BlendSchedule::Tree) {
+    throw UsageError(std::string("--distribute ") + toString(options.distribute) +
+                     " composites in pipeline order; --blend tree does not apply");
+  }
+  if (options.distribute == DistributeMode::Data) {
+    if (builtInScene || !scene.meshPath.empty()) {
+      throw UsageError(
+          "--distribute data splits volumes into boxes of bricks; tetrahedral meshes are "
+          "distributed with --distribute image");
+    }
+    if (options.method != MethodKind::Bricks) {
+      throw UsageError(std::string("--distribute data renders with --method bricks, not ") +
+                       toString(options.method));
+    }
+  }
+}
+
+void renderOnRanks(const RankRequest& request,
+                   const std::function<void(const RankResult&)>& writeOnRoot) {
+  const std::unique_ptr<RankRuntime> runtime = startMpiRanks();
+  Communicator& comm = runtime->world();
+  const int me = comm.rank();
+  const RenderOptions& options = request.options;
+  try {
+    checkAgreement(comm, fnv1a(request.agreement));
+    const ThreadLimit threadLimit(options.threads);
+    RankStatsRow row;
+    RankResult result;
+    result.ranks = comm.size();
+    SceneData data;
+    std::shared_ptr<const Renderer> renderer;
+    std::unique_ptr<RankRenderer> share;
+
+    const Stopwatch loadWatch;
+    runPhase(comm, "load", [&] {
+      checkDistributable(request.scene, request.builtInScene, options);
+      if (options.distribute == DistributeMode::Data) {
+        checkOptionsRead(options, DataKind::Volume);  // makeRenderer checks in image mode
+        if (me != 0) return;                          // rank 0 reads
+      }
+      data = request.builtInScene ? loadBuiltInData(request.scene) : loadSceneData(request.scene);
+    });
+    row.loadSeconds = loadWatch.seconds();
+    result.setupStats.add("load", row.loadSeconds);
+
+    const Stopwatch setupWatch;
+    if (options.distribute == DistributeMode::Data) {
+      DataModeSetup setup =
+          setUpDataMode(comm, me == 0 ? &data : nullptr, options, result.setupStats);
+      if (data.volume) result.voxels = static_cast<std::int64_t>(data.volume->voxels.size());
+      data = std::move(setup.shared);  // the whole volume is no longer needed
+      row.rankVolumeBytes = setup.rankVolumeBytes;
+      share = std::move(setup.renderer);
+    } else {
+      runPhase(comm, "setup", [&] {
+        renderer = makeRenderer(data, options, result.setupStats);
+        share = makeImageModeRenderer(comm, renderer, data, options);
+      });
+      if (data.mesh) result.tets = static_cast<std::int64_t>(data.mesh->tets.size());
+      if (data.volume) result.voxels = static_cast<std::int64_t>(data.volume->voxels.size());
+    }
+    row.setupSeconds = setupWatch.seconds();
+
+    std::vector<Camera> cameras;
+    runPhase(comm, "setup", [&] {
+      const Camera camera = sceneCamera(request.scene, data);
+      validateCamera(camera, request.scene.sourceName.c_str());
+      cameras = request.cameras(camera);
+    });
+
+    for (std::size_t f = 0; f < cameras.size(); ++f) {
+      const View view(cameras[f], request.scene.widthPx, request.scene.heightPx);
+      RunStats stats;
+      const Stopwatch frameWatch;
+      runPhase(comm, "render (frame " + std::to_string(f) + ")", [&] {
+        const Stopwatch watch;
+        share->renderShare(view, stats);
+        row.renderSeconds += watch.seconds();
+      });
+      Image image = share->assemble(comm, stats);
+      row.compositeSeconds += stats.seconds["composite"];
+      row.tiles += stats.counts["rank_tiles"];
+      if (me == 0) {
+        result.images.push_back(std::move(image));
+        result.frameSeconds.push_back(frameWatch.seconds());
+        result.frameStats.push_back(std::move(stats));
+      }
+    }
+    row.waitSeconds = comm.traffic().waitSeconds;
+    row.bytesSent = comm.traffic().bytesSent;
+    row.messagesSent = comm.traffic().messagesSent;
+    row.peakResidentBytes = static_cast<std::int64_t>(peakResidentBytes());
+    const std::vector<Bytes> rows = gatherToRoot(comm, rowBytes(row));
+    for (const Bytes& b : rows) {
+      ByteReader reader(b);
+      result.rankRows.push_back(reader.get<RankStatsRow>());
+    }
+    runPhase(comm, "write", [&] {
+      if (me == 0) writeOnRoot(result);
+    });
+  } catch (const RankFailure&) {
+    throw;
+  } catch (const std::exception& e) {
+    // Outside a checked phase (an exchange): the other ranks may wait on this one forever.
+    runtime->abort(
+        "rank " + std::to_string(me) + " of " + std::to_string(comm.size()) + ": " + e.what(), 1);
+  }
+}
+
+}  // namespace vf::dist

@@ -1,0 +1,49 @@
+#pragma once
+// A frame across ranks, in two steps: each rank renders its share (a local step that may fail;
+// the caller then checks the phase on every rank), then the ranks assemble the frame on rank 0
+// (collective).
+//  - image mode: every rank holds the whole scene and renders a share of the frame's tiles,
+//    dealt by predicted cost (image_mode.cpp);
+//  - data mode (volumes): every rank holds a box of whole bricks of a k-d split; the sub-images
+//    are composited in visibility order (data_mode.cpp).
+#include <cstdint>
+#include <memory>
+
+#include "distributed/communicator.h"
+#include "engine/image.h"
+#include "engine/render_options.h"
+#include "engine/renderer.h"
+#include "engine/stats.h"
+
+namespace vf::dist {
+
+class RankRenderer {
+ public:
+  virtual ~RankRenderer() = default;
+  // This rank's share of the frame.
+  virtual void renderShare(const View& view, RunStats& stats) = 0;
+  // Collective: rank 0 returns the frame, the others an empty Image. Adds "composite" seconds.
+  virtual Image assemble(Communicator& comm, RunStats& stats) = 0;
+};
+
+// Image mode over a renderer of the whole scene (the same on every rank). `data` predicts the
+// tiles' costs for the first frame; later frames deal by the costs measured in the frame before.
+std::unique_ptr<RankRenderer> makeImageModeRenderer(const Communicator& comm,
+                                                    std::shared_ptr<const Renderer> renderer,
+                                                    const SceneData& data,
+                                                    const RenderOptions& options);
+
+// Data mode. Collective: rank 0 passes the loaded scene data (a volume), the others null; rank 0
+// splits the bricks, sends every rank its box of voxels (with the halo) and the transfer
+// function, and frees the whole volume. Checks its phases on every rank ("distribute",
+// "setup"). Every rank returns its renderer; `bounds` and `transferFunction` of `shared` are
+// filled in on every rank.
+struct DataModeSetup {
+  std::unique_ptr<RankRenderer> renderer;
+  SceneData shared;                  // bounds and transfer function only (no voxels)
+  std::int64_t rankVolumeBytes = 0;  // the voxels this rank holds
+};
+DataModeSetup setUpDataMode(Communicator& comm, const SceneData* rootData,
+                            const RenderOptions& options, RunStats& setupStats);
+
+}  // namespace vf::dist
