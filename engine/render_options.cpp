@@ -76,8 +76,9 @@ namespace {
 bool meshMethod(MethodKind m) {
   return m == MethodKind::ZSweep || m == MethodKind::Raycast || m == MethodKind::Reference;
 }
-bool readsIntegrator(const RenderOptions& o, DataKind d) {
-  return meshMethod(o.method) && !(o.method == MethodKind::Reference && d == DataKind::Volume);
+// The reference integrates with its own quadrature (passes/reference/README.md).
+bool readsIntegrator(const RenderOptions& o, DataKind) {
+  return o.method == MethodKind::ZSweep || o.method == MethodKind::Raycast;
 }
 bool tiled(const RenderOptions& o) {
   // --distribute image deals the tile grid to the ranks, whatever the method.
@@ -165,7 +166,7 @@ constexpr OptionSpec kRenderOptions[] = {
        return std::string(toString(o.index.bvhQuality));
      }},
     {"integrator", "--integrator", "Ray-segment integrator", choicesOf<IntegratorKind>,
-     "zsweep, raycast, reference on meshes", readsIntegrator,
+     "zsweep, raycast", readsIntegrator,
      [](RenderOptions& o, const OptionText& t) { o.integrator.kind = t.choice<IntegratorKind>(); },
      [](const RenderOptions& o) -> OptionValue {
        return std::string(toString(o.integrator.kind));
@@ -230,11 +231,8 @@ constexpr OptionSpec kRenderOptions[] = {
      [](const RenderOptions& o) -> OptionValue {
        return gridText({o.bricks.bricksX, o.bricks.bricksY, o.bricks.bricksZ});
      }},
-    {"step", "--step", "Volume sample step in voxels", nullptr, "bricks, reference on volumes",
-     [](const RenderOptions& o, DataKind d) {
-       return o.method == MethodKind::Bricks ||
-              (o.method == MethodKind::Reference && d == DataKind::Volume);
-     },
+    {"step", "--step", "Volume sample step in voxels", nullptr, "bricks",
+     [](const RenderOptions& o, DataKind) { return o.method == MethodKind::Bricks; },
      [](RenderOptions& o, const OptionText& t) {
        o.bricks.stepVoxels = t.number(1e-3, 100.0, "[0.001, 100] voxels");
      },

@@ -4,6 +4,7 @@
 #include <glm/geometric.hpp>
 
 #include "engine/error.h"
+#include "engine/mesh_quality.h"
 #include "engine/stats.h"
 #include "passes/raycast/raycast_passes.h"
 
@@ -19,6 +20,24 @@ std::unique_ptr<RaycastScene> setupRaycastScene(const SceneData& data, BvhQualit
     throw DataError("field '" + data.scalars->name + "' has " +
                     std::to_string(data.scalars->values.size()) + " values for " +
                     std::to_string(data.mesh->vertexCount()) + " vertices");
+  }
+  // The walk follows one cell at a time from face to face, so where cells overlap it integrates
+  // the overlap once or drops it, while the defined result (README "Overlapping cells") counts
+  // every cell's chord. `volflow info`'s overlap measure decides, on a coarser lattice (64 x 64
+  // rays instead of 512 x 512: the cost is rays x boundary faces crossed, and a refusal only has
+  // to see an overlap some lattice ray crosses; smaller ones pass unnoticed).
+  constexpr int kOverlapRays = 1 << 12;
+  MeshQualityOptions qualityOptions;
+  qualityOptions.overlapRays = kOverlapRays;
+  const Stopwatch overlapWatch;
+  const MeshQuality quality = analyzeMeshQuality(*data.mesh, *data.topology, qualityOptions);
+  setupStats.add("overlap_check", overlapWatch.seconds());
+  if (quality.overlapVolume > quality.overlapTolerance) {
+    throw DataError("method 'raycast': cells overlap (a volume of " +
+                    std::to_string(quality.overlapVolume) +
+                    " is covered more than once; `volflow info` measures it), and the ray caster "
+                    "walks one cell at a time; render this mesh with --method zsweep or "
+                    "--method reference, which count every cell's chord");
   }
   const Stopwatch watch;
   auto scene = std::make_unique<RaycastScene>();

@@ -1,11 +1,11 @@
-// `--method reference`: the exact reference for tetrahedral meshes (passes/reference/README.md).
-// Setup converts the mesh to double once; each frame bins the faces on screen, locates the eye,
-// and traces every pixel, bins in parallel over oneTBB workers.
+// `--method reference`: the independent reference for tetrahedral meshes (passes/reference/
+// README.md). Setup converts the mesh to double once; each frame bins the cells on screen and
+// traces every pixel, bins in parallel over oneTBB workers.
 #include <algorithm>
 
 #include <oneapi/tbb/blocked_range2d.h>
 #include <oneapi/tbb/parallel_for.h>
-#include <glm/geometric.hpp>
+#include <glm/common.hpp>
 
 #include "engine/error.h"
 #include "engine/threads.h"
@@ -15,18 +15,19 @@
 namespace vf {
 namespace {
 
-// Screen bins of 8 x 8 pixels: small enough that a bin's face list is close to the faces each of
-// its pixels really crosses, large enough that a face lands in few bins.
+// Screen bins of 8 x 8 pixels: small enough that a bin's cell list is close to the cells each of
+// its pixels really crosses, large enough that a cell lands in few bins.
 constexpr int kBinSizePx = 8;
-// Hits whose depths differ by less than this fraction of the scene's extent are one tie group.
-// Rounding spreads a tie over ~1e-15 of the coordinates' magnitude; real distinct hits closer
-// than 1e-10 of the scene would bound slivers whose contribution is below double rounding.
-constexpr double kTieFraction = 1e-10;
 
 class ReferenceRenderer final : public Renderer {
  public:
   ReferenceRenderer(const SceneData& data, const RenderOptions& options, RunStats& setupStats)
-      : data_(data) {
+      : data_(data), transfer_(data.transferFunction) {
+    if (options.integrator.kind != IntegratorKind::Exact) {
+      throw UsageError(std::string("method 'reference' integrates with its own quadrature; ") +
+                       "--integrator " + toString(options.integrator.kind) +
+                       " applies to zsweep and raycast");
+    }
     const Stopwatch watch;
     const TetMesh& mesh = *data.mesh;
     const ScalarField& field = data.scalars != nullptr ? *data.scalars : mesh.field("");
@@ -34,12 +35,15 @@ class ReferenceRenderer final : public Renderer {
       throw DataError("field '" + field.name + "': " + std::to_string(field.values.size()) +
                       " values for " + std::to_string(mesh.positions.size()) + " vertices");
     }
-    if (data.topology == nullptr) {
-      ownTopology_ = std::make_shared<MeshTopology>(buildTopology(mesh));
-      data_.topology = ownTopology_;
+    for (const Tet& tet : mesh.tets) {
+      for (const int32_t v : tet) {
+        if (v < 0 || static_cast<std::size_t>(v) >= mesh.positions.size()) {
+          throw DataError("a tet refers to vertex " + std::to_string(v) + " of " +
+                          std::to_string(mesh.positions.size()));
+        }
+      }
     }
     mesh_.mesh = data.mesh.get();
-    mesh_.topology = data_.topology.get();
     mesh_.positions.resize(mesh.positions.size());
     mesh_.scalars.resize(mesh.positions.size());
     for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
@@ -53,10 +57,8 @@ class ReferenceRenderer final : public Renderer {
         mesh_.boundsHi = glm::max(mesh_.boundsHi, p);
       }
     }
-    integrator_ = makeIntegrator(data.transferFunction, options.integrator);
     setupStats.add("reference_setup", watch.seconds());
     setupStats.count("tets", static_cast<int64_t>(mesh.tets.size()));
-    setupStats.count("faces", static_cast<int64_t>(mesh_.topology->faces.size()));
   }
 
   Image renderFrame(const View& view, RunStats& stats) const override {
@@ -64,17 +66,12 @@ class ReferenceRenderer final : public Renderer {
     if (mesh_.positions.empty()) return image;
 
     Stopwatch watch;
-    const detail::FaceBins bins = detail::binFaces(mesh_, view, kBinSizePx);
-    const detail::EyeCells eye = detail::locateEye(mesh_, view);
-    stats.add("face_setup", watch.seconds());
-    stats.count("faces_binned", static_cast<int64_t>(bins.faces.size()));
-    stats.count("faces_everywhere", static_cast<int64_t>(bins.everywhere.size()));
+    const detail::CellBins bins = detail::binCells(mesh_, view, kBinSizePx);
+    stats.add("cell_setup", watch.seconds());
+    stats.count("cells_binned", static_cast<int64_t>(bins.cells.size()));
+    stats.count("cells_everywhere", static_cast<int64_t>(bins.everywhere.size()));
 
-    const glm::dvec3 centre = 0.5 * (mesh_.boundsLo + mesh_.boundsHi);
-    const double scale =
-        glm::length(mesh_.boundsHi - mesh_.boundsLo) + glm::length(view.eye() - centre);
-    const detail::TraceContext context{
-        &mesh_, &view, &bins, &eye, integrator_.get(), kTieFraction * scale};
+    const detail::TraceContext context{&mesh_, &view, &bins, &transfer_};
     PerThread<detail::TraceScratch> scratch;
     watch = Stopwatch();
     oneapi::tbb::parallel_for(oneapi::tbb::blocked_range2d<int>(0, bins.binsY, 1, 0, bins.binsX, 1),
@@ -91,8 +88,8 @@ class ReferenceRenderer final : public Renderer {
                               });
     stats.add("trace", watch.seconds());
     scratch.forEach([&](detail::TraceScratch& local) {
-      stats.count("intersections", local.intersections);
-      stats.count("segments", local.segments);
+      stats.count("segments", local.chords);  // chords integrated
+      stats.count("intervals", local.intervals);
       if (local.worker < 0) return;
       if (stats.threadBusySeconds.size() <= static_cast<std::size_t>(local.worker)) {
         stats.threadBusySeconds.resize(local.worker + 1, 0.0);
@@ -105,9 +102,8 @@ class ReferenceRenderer final : public Renderer {
 
  private:
   SceneData data_;
-  std::shared_ptr<const MeshTopology> ownTopology_;
   detail::ReferenceMesh mesh_;
-  std::unique_ptr<Integrator> integrator_;
+  detail::ReferenceTransfer transfer_;
 };
 
 }  // namespace

@@ -1,7 +1,7 @@
 #pragma once
-// The passes of the reference renderer (passes/reference/README.md): face binning, eye location,
-// ray tracing. Each is a pure function of the mesh, the view and its own inputs.
-#include <array>
+// The passes of the mesh reference (passes/reference/README.md): cell binning on screen and the
+// per-pixel trace (each candidate cell intersected with the ray on its own, the chords integrated
+// by the reference's own optics). Each is a pure function of the mesh, the view and its inputs.
 #include <cstdint>
 #include <vector>
 
@@ -9,8 +9,8 @@
 
 #include "engine/camera.h"
 #include "engine/image.h"
-#include "engine/integrator.h"
 #include "engine/mesh.h"
+#include "passes/reference/optics.h"
 
 namespace vf::detail {
 
@@ -19,55 +19,69 @@ struct ReferenceMesh {
   std::vector<glm::dvec3> positions;
   std::vector<double> scalars;
   const TetMesh* mesh = nullptr;
-  const MeshTopology* topology = nullptr;
   glm::dvec3 boundsLo{0.0}, boundsHi{0.0};
 };
 
-// Faces by screen bin (bins of binSizePx^2 pixels), plus the faces every pixel must test: in a
-// perspective view those that reach behind the eye, whose projection is unbounded.
-struct FaceBins {
+// Cells by screen bin (bins of binSizePx^2 pixels), plus the cells every pixel must test: in a
+// perspective view those reaching the eye's plane, whose projection is unbounded.
+struct CellBins {
   int binSizePx = 8;
   int binsX = 0, binsY = 0;
   std::vector<int64_t> offsets;  // CSR, binsX * binsY + 1 entries
-  std::vector<int32_t> faces;
+  std::vector<int32_t> cells;
   std::vector<int32_t> everywhere;
 };
 
-// Face setup: screen bounds of every face, binned. Faces that no pixel ray can reach (outside
-// the image, or wholly behind the eye of a perspective view) are dropped.
-FaceBins binFaces(const ReferenceMesh& mesh, const View& view, int binSizePx);
+// Screen bounds of every cell, binned. Cells no pixel ray can reach (outside the image, wholly in
+// front of the near depth or behind the eye) are dropped.
+CellBins binCells(const ReferenceMesh& mesh, const View& view, int binSizePx);
 
-// The cells that contain the eye of a perspective view (closed cells, so an eye on a face lists
-// both sides), with the scalar at the eye in each. Empty when the eye is outside the mesh or the
-// view is parallel (parallel rays are whole lines, so no start cell is needed).
-struct EyeCells {
-  std::vector<int32_t> cells;
-  std::vector<double> scalars;
+// The part of a ray inside one cell: ray parameters t0 < t1 (clipped to t >= startDepth) and the
+// scalar at both ends (the field is linear in the cell, so along the chord).
+struct CellChord {
+  double t0, t1;
+  double s0, s1;
 };
-EyeCells locateEye(const ReferenceMesh& mesh, const View& view);
+
+// The chord of the ray through a closed tet whose faces on the ray's plane are shared by a tie
+// rule (README "Definition"); false when the ray misses the cell, the cell is degenerate or holds
+// a non-finite coordinate or scalar.
+bool cellChord(const ReferenceMesh& mesh, int32_t cell, const Ray& ray, double startDepth,
+               CellChord& chord);
+
+// A stretch of a ray on which one medium's extinction (per world unit) and color are linear in t.
+struct MediumPiece {
+  double t0, t1;
+  double tau0, tau1;
+  glm::dvec3 color0, color1;
+};
 
 // Per-thread reusable scratch and counters of the trace pass.
 struct TraceScratch {
-  struct Hit {
-    double t;
-    double scalar;
-    int32_t face;
-  };
-  std::vector<Hit> hits;
-  std::vector<int32_t> cells;  // cells reached along faces that hold the ray
-  int64_t intersections = 0;
-  int64_t segments = 0;
+  std::vector<MediumPiece> pieces;
+  std::vector<double> depths;
+  std::vector<int32_t> active;
+  int64_t chords = 0;
+  int64_t intervals = 0;
   double busySeconds = 0.0;
   int worker = -1;
 };
 
+// Splits a chord at the transfer function's breakpoints into pieces (appended to pieces); pieces
+// of zero extinction are left out (they emit and absorb nothing).
+void appendPieces(const ReferenceTransfer& transfer, const CellChord& chord,
+                  std::vector<MediumPiece>& pieces);
+
+// Integrates the media along one ray, front to back: where pieces overlap their extinctions and
+// emissions add. worldPerDepth converts t to world length. Returns premultiplied RGBA.
+glm::dvec4 integratePieces(std::vector<MediumPiece>& pieces, double worldPerDepth,
+                           TraceScratch& scratch);
+
 struct TraceContext {
   const ReferenceMesh* mesh;
   const View* view;
-  const FaceBins* bins;
-  const EyeCells* eye;
-  const Integrator* integrator;
-  double tieTolerance;  // hits closer in depth than this are one tie group (world units of t)
+  const CellBins* bins;
+  const ReferenceTransfer* transfer;
 };
 
 // Traces every pixel of one bin into image (pixels of other bins are untouched).

@@ -589,40 +589,32 @@ TEST_P(BricksKernels, RampViewedAcrossTheGradientMatchesTheClosedForm) {
   EXPECT_GT(checked, 100);
 }
 
-// The reference converges at first order: halving its step halves the change (Richardson). And
-// the method's error against a fine reference falls as its step shrinks.
-TEST(VolumeReference, ConvergesAndTheMethodConvergesToIt) {
+// The reference integrates the continuous field, so its image does not depend on the sample
+// step; the method's error against it falls at first order as its step shrinks (the ratio of the
+// errors at steps h and h/2 tends to 2).
+TEST(VolumeReference, IsStepFreeAndTheMethodConvergesToItAtFirstOrder) {
   const SceneData data = marschnerLobb(25);
   const Camera camera = testViews(data.bounds)[3].second;
   constexpr int kW = 32, kH = 24;
-  const Image r1 = renderReference(data, 1.0, camera, kW, kH);
-  const Image r2 = renderReference(data, 0.5, camera, kW, kH);
-  const Image r4 = renderReference(data, 0.25, camera, kW, kH);
-  const double d12 = rmse(r1, r2), d24 = rmse(r2, r4);
-  std::cout << "reference change per halving (rmse): " << d12 << ", " << d24 << "\n";
-  ASSERT_GT(d24, 0.0);
-  // First order with a smooth leading term (the last segment is corrected for its length, so the
-  // end of the ray adds no sawtooth): the ratio tends to 2; measured 1.99.
-  EXPECT_GT(d12 / d24, 1.8);
-  EXPECT_LT(d12 / d24, 2.2);
-
-  double previous = std::numeric_limits<double>::infinity();
-  for (double step : {2.0, 1.0, 0.5, 0.25}) {
-    const double e = rmse(renderWith(data, bricksOptions(2, 2, 2, step), camera, kW, kH), r4);
-    std::cout << "bricks step " << step << ": rmse vs reference(0.25) " << e << "\n";
-    EXPECT_LT(e, previous) << "step " << step;
-    previous = e;
+  const Image reference = renderReference(data, 1.0, camera, kW, kH);
+  EXPECT_EQ(renderReference(data, 0.25, camera, kW, kH).pixels, reference.pixels);
+  EXPECT_GT(maxAlpha(reference), 0.05);
+  std::vector<double> errors;
+  for (double step : {1.0, 0.5, 0.25, 0.125}) {
+    errors.push_back(
+        rmse(renderWith(data, bricksOptions(2, 2, 2, step), camera, kW, kH), reference));
+    std::cout << "bricks step " << step << ": rmse vs reference " << errors.back() << "\n";
   }
-  // With error C h: the method at h = 0.25 is C/4 from the truth, the reference at h/8 is C/32,
-  // and d24 = C/16 - C/32 = C/32; so the method is 7 d24 from the reference (measured 6.96).
-  EXPECT_LT(previous, 8.0 * d24);
-  EXPECT_GT(previous, 6.0 * d24);
+  for (std::size_t k = 1; k < errors.size(); ++k) {
+    EXPECT_GT(errors[k - 1] / errors[k], 1.7) << "halving to step " << 1.0 / (1 << k);
+    EXPECT_LT(errors[k - 1] / errors[k], 2.3) << "halving to step " << 1.0 / (1 << k);
+  }
 }
 
 // Real volumes render without NaN, agree between bricked and one-brick, and stay within a stated
-// distance of the reference (8 times finer). That distance is the method's discretisation error
-// at step 1 voxel, which first-order convergence ties to the change from halving the step: with
-// error C h it is 1.75 times that change (measured 1.15-1.38 on these volumes, not yet
+// distance of the reference (the continuous integral). That distance is the method's discretisation
+// error at step 1 voxel, which first-order convergence ties to the change from halving the step:
+// with error C h it is 1.75 times that change (measured 1.15-1.38 on these volumes, not yet
 // asymptotic at a sharp transfer function); 2 is the bound. The absolute bounds are the measured
 // errors (max 0.026-0.038, rmse 0.0017-0.0022; hydrogen 0.0047, 0.00025) with ~30% margin.
 // The transfer function spans the data range with unit distance 4 voxels.

@@ -1,4 +1,4 @@
-// The reference renderer's own consistency: screen binning drops no face a ray can hit, and the
+// The reference renderer's own consistency: screen binning drops no cell a ray can cross, and the
 // image does not depend on the number of threads (bit for bit).
 #include <gtest/gtest.h>
 
@@ -22,18 +22,14 @@ namespace {
 
 struct Fixture {
   std::shared_ptr<const TetMesh> mesh;
-  MeshTopology topology;
   detail::ReferenceMesh reference;
-  std::unique_ptr<Integrator> integrator;
   TransferFunction tf;
 };
 
 std::unique_ptr<Fixture> makeFixture(TetMesh mesh) {
   auto f = std::make_unique<Fixture>();
   f->mesh = std::make_shared<const TetMesh>(std::move(mesh));
-  f->topology = buildTopology(*f->mesh);
   f->reference.mesh = f->mesh.get();
-  f->reference.topology = &f->topology;
   const auto& values = f->mesh->fields[0].values;
   for (std::size_t v = 0; v < f->mesh->positions.size(); ++v) {
     f->reference.positions.emplace_back(f->mesh->positions[v]);
@@ -46,14 +42,13 @@ std::unique_ptr<Fixture> makeFixture(TetMesh mesh) {
   }
   const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
   f->tf = TransferFunction::makeDefault(*lo, *hi, 0.1);
-  f->integrator = makeIntegrator(f->tf, IntegratorOptions{});
   return f;
 }
 
-Image trace(const Fixture& f, const View& view, const detail::FaceBins& bins) {
+Image trace(const Fixture& f, const View& view, const detail::CellBins& bins) {
   Image image(view.widthPx(), view.heightPx());
-  const detail::EyeCells eye = detail::locateEye(f.reference, view);
-  const detail::TraceContext context{&f.reference, &view, &bins, &eye, f.integrator.get(), 1e-9};
+  const detail::ReferenceTransfer transfer(f.tf);
+  const detail::TraceContext context{&f.reference, &view, &bins, &transfer};
   detail::TraceScratch scratch;
   for (int by = 0; by < bins.binsY; ++by) {
     for (int bx = 0; bx < bins.binsX; ++bx) detail::traceBin(context, bx, by, scratch, image);
@@ -61,21 +56,21 @@ Image trace(const Fixture& f, const View& view, const detail::FaceBins& bins) {
   return image;
 }
 
-// Every face tested by every pixel: no culling at all.
-detail::FaceBins unculled(const Fixture& f, const View& view) {
-  detail::FaceBins bins;
+// Every cell tested by every pixel: no culling at all.
+detail::CellBins unculled(const Fixture& f, const View& view) {
+  detail::CellBins bins;
   bins.binSizePx = 8;
   bins.binsX = (view.widthPx() + 7) / 8;
   bins.binsY = (view.heightPx() + 7) / 8;
   bins.offsets.assign(static_cast<std::size_t>(bins.binsX) * bins.binsY + 1, 0);
-  bins.everywhere.resize(f.topology.faces.size());
+  bins.everywhere.resize(f.mesh->tets.size());
   std::iota(bins.everywhere.begin(), bins.everywhere.end(), 0);
   return bins;
 }
 
 void expectBinningLosesNothing(const Fixture& f, const Camera& camera) {
   const View view(camera, 32, 32);
-  const Image binned = trace(f, view, detail::binFaces(f.reference, view, 8));
+  const Image binned = trace(f, view, detail::binCells(f.reference, view, 8));
   const Image all = trace(f, view, unculled(f, view));
   EXPECT_EQ(binned.pixels, all.pixels);
   float maxAlpha = 0;
@@ -83,7 +78,7 @@ void expectBinningLosesNothing(const Fixture& f, const Camera& camera) {
   EXPECT_GT(maxAlpha, 0.05f);  // the mesh is in view
 }
 
-TEST(ReferenceConsistency, BinningDropsNoFaceOnTheBuiltInMesh) {
+TEST(ReferenceConsistency, BinningDropsNoCellOnTheBuiltInMesh) {
   const auto f = makeFixture(makeSpxStyleMesh());
   Camera perspective = *builtInScene().camera;
   expectBinningLosesNothing(*f, perspective);
@@ -99,7 +94,7 @@ TEST(ReferenceConsistency, BinningDropsNoFaceOnTheBuiltInMesh) {
   expectBinningLosesNothing(*f, inside);
 }
 
-TEST(ReferenceConsistency, RealSpxBinningDropsNoFace) {
+TEST(ReferenceConsistency, RealSpxBinningDropsNoCell) {
   VF_REAL_DATA_OR_SKIP(path, "spx/spx.off");
   const auto f = makeFixture(readOffMesh(path));
   Camera camera = frameBounds({f->reference.boundsLo, f->reference.boundsHi});

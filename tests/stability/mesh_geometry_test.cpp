@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <iostream>
 
 #include "datasets/generators.h"
 #include "tests/stability/stability_support.h"
@@ -31,11 +30,9 @@ class MeshGeometry : public ::testing::TestWithParam<MeshMethod> {
  protected:
   // Renders a constant box mesh (tau = extinction per unit length) and checks every pixel off the
   // silhouettes against the chord closed form; returns the number of pixels checked.
-  // `knownWrong`: the method is documented as wrong for this case (tests/stability/README.md);
-  // only a finite image with alpha in [0, 1] is required, and the error is reported.
   int expectChords(const TetMesh& mesh, const std::vector<Box>& boxes, double tau,
                    const Camera& camera, int widthPx, int heightPx, double tolerance,
-                   const std::string& what, bool knownWrong = false) {
+                   const std::string& what) {
     const SceneData data = meshScene(mesh, constantTf(tau));
     auto rendered = tryRender(data, GetParam().options, camera, widthPx, heightPx);
     if (!rendered) {
@@ -48,12 +45,6 @@ class MeshGeometry : public ::testing::TestWithParam<MeshMethod> {
                                          [&](double l) { return constantSegment(kColor, tau, l); });
     for (const auto& p : rendered->image.pixels) {
       EXPECT_TRUE(p.a >= 0.0f && p.a <= 1.0f + 1e-6f) << what << ": alpha " << p.a;
-    }
-    if (knownWrong) {
-      RecordProperty("known_limitation_max_error", std::to_string(c.maxError));
-      std::cout << "[ KNOWN    ] " << GetParam().name << ", " << what << ": max error "
-                << c.maxError << " (worst " << c.worst << ")\n";
-      return c.checked;
     }
     EXPECT_LE(c.maxError, tolerance) << what << ": worst " << c.worst << " (" << c.checked
                                      << " pixels checked, " << c.silhouette << " on silhouettes)";
@@ -186,10 +177,8 @@ TEST_P(MeshGeometry, CameraOnABoundaryFaceAndOnAnInnerFace) {
 // rays run inside the faces and through edges on both sides, whether the eye is outside the
 // mesh, on its boundary face, on an inner edge or on an inner vertex. Rounded screen positions
 // make those faces slivers covering the pixels, with no plane to interpolate depth from (see
-// FaceRaster::edgeOn in passes/zsweep). The reference used to lose up to 0.096 of alpha with the
-// eye exactly on the inner edge: faces through the eye were hit at depth +-rounding and formed a
-// first group of their own, not bounding the cell the ray enters (passes/reference/trace_rays.cpp
-// now counts them into the eye's group).
+// FaceRaster::edgeOn in passes/zsweep). For the reference these rays lie in face planes, where
+// the tie rule of passes/reference/trace_cells.cpp gives the points to one side only.
 TEST_P(MeshGeometry, PerspectiveRaysInDiagonalFacePlanes) {
   const Box box{{-1, -1, -1}, {1, 1, 1}};
   const TetMesh mesh = boxMesh(box, {2, 2, 2}, 6);
@@ -217,13 +206,9 @@ TEST_P(MeshGeometry, PerspectiveRaysInDiagonalFacePlanes) {
 // at local (0.4, 0.4, 0.2) lies inside its face x = y; at (0.4, 0.4, 0.4) on its main diagonal,
 // an edge of all six tets; with 3^3 cubes (0.5, 0.5, 0.5) is such a point too) and on the box's
 // top face on the diagonal edge of its split, looking along -z and along face diagonals, so that
-// rays leave the eye along faces and edges. The
-// reference used to be up to 0.23 low on the pixels along the projected plane (a face holding
-// the ray, hit at a depth of rounding noise, broke the cell pairing; passes/reference/ray_face.h
-// now treats it as edge-on and trace_rays.cpp pairs across it); raycast lost the stretch from an
-// eye on an edge to the exit of the cell it enters (passes/raycast extendStartSpan); ZSWEEP's walk
-// stayed stuck in a start cell whose exit the rounded faces never gave (sweep_tile.cpp
-// nearSideCell; more such eyes in eye_in_face_plane_test.cpp).
+// rays leave the eye along faces and edges (the reference: its tie rule for rays in a face's
+// plane; raycast: extendStartSpan, the start cell of an eye on an edge; ZSWEEP: sweep_tile.cpp
+// nearSideCell, a walk stuck in a start cell; more such eyes in eye_in_face_plane_test.cpp).
 TEST_P(MeshGeometry, EyeInsideTheMeshInDiagonalFacePlanes) {
   const Box box{{-1, -1, -1}, {1, 1, 1}};
   const TetMesh cubes2 = boxMesh(box, {2, 2, 2}, 6);

@@ -1,8 +1,11 @@
 #include "tests/support/test_support.h"
 
+#include <stdlib.h>
 #include <sys/wait.h>
 #include <array>
+#include <cerrno>
 #include <cstdio>
+#include <system_error>
 
 namespace vf::test {
 
@@ -13,7 +16,36 @@ std::optional<std::filesystem::path> realDataPath(const std::string& relative) {
   return path;
 }
 
+namespace {
+
+// This process's own folder under the system temp folder (mkdtemp: unique even when several
+// checkouts test at once), removed with everything in it when the process ends.
+class ScratchRoot {
+ public:
+  ScratchRoot() {
+    std::string pattern =
+        (std::filesystem::temp_directory_path() / "volflow-tests-XXXXXX").string();
+    if (mkdtemp(pattern.data()) == nullptr) {
+      throw std::system_error(errno, std::generic_category(), "mkdtemp " + pattern);
+    }
+    path_ = pattern;
+  }
+  ~ScratchRoot() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  ScratchRoot(const ScratchRoot&) = delete;
+  ScratchRoot& operator=(const ScratchRoot&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+}  // namespace
+
 std::filesystem::path scratchDir(const std::string& name) {
+  static const ScratchRoot root;
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   std::string leaf = name;
   if (info != nullptr)
@@ -21,7 +53,7 @@ std::filesystem::path scratchDir(const std::string& name) {
   for (char& c : leaf) {
     if (c == '/') c = '_';
   }
-  const auto dir = std::filesystem::temp_directory_path() / "volflow-tests" / leaf;
+  const auto dir = root.path() / leaf;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

@@ -12,7 +12,8 @@ namespace vf::test {
 // ../shared/data/real/<relative> from the repo root, or nullopt if ../shared is absent.
 std::optional<std::filesystem::path> realDataPath(const std::string& relative);
 
-// A fresh, empty folder for one test (removed by the next run of the same test).
+// A fresh, empty folder for one test, inside a folder unique to the test process (mkdtemp under
+// the system temp folder) that is removed when the process ends.
 std::filesystem::path scratchDir(const std::string& name);
 
 struct CommandResult {
