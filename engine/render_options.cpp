@@ -73,9 +73,6 @@ void OptionText::fail(const std::string& why) const {
 
 namespace {
 
-bool meshMethod(MethodKind m) {
-  return m == MethodKind::ZSweep || m == MethodKind::Raycast || m == MethodKind::Reference;
-}
 // The reference integrates with its own quadrature (passes/reference/README.md).
 bool readsIntegrator(const RenderOptions& o, DataKind) {
   return o.method == MethodKind::ZSweep || o.method == MethodKind::Raycast;

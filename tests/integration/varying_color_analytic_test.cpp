@@ -20,6 +20,7 @@
 #include "engine/renderer.h"
 #include "engine/stats.h"
 #include "engine/volume.h"
+#include "passes/render_methods.h"
 #include "tests/support/geometry.h"
 
 namespace vf {
@@ -171,7 +172,7 @@ TEST_P(VaryingColorMesh, MatchesTheIndependentQuadrature) {
   const SceneData data = meshData();
   RenderOptions options;
   options.method = GetParam();
-  options.tilesX = options.tilesY = 2;
+  options.tiles.tilesX = options.tiles.tilesY = 2;
   const TransferFunction& tf = data.transferFunction;
   const auto extinction = [&](double s) { return tf.opacity(s) / tf.unitDistance(); };
   for (const auto& [name, camera] : cameras()) {
@@ -235,7 +236,7 @@ TEST(VaryingColorVolume, BricksErrorFallsWithTheStep) {
     for (const double step : {0.5, 0.125}) {
       RenderOptions options;
       options.method = MethodKind::Bricks;
-      options.stepVoxels = step;
+      options.bricks.stepVoxels = step;
       const Errors e = compare(render(data, options, camera, 17, 15), view, data.transferFunction,
                                volumeExtinction(data.transferFunction));
       std::cout << "bricks step " << step << ", " << name << ": max abs " << e.maxAbs << "\n";
