@@ -4,6 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
+# What the CI cannot run fails instead of passing as a skip: tests on the real datasets
+# (../shared/data/real) and the VTK peers (python3-vtk9, xvfb from install-deps.sh).
+export VF_REQUIRE_DATA=1 VF_REQUIRE_PEERS=1
 jobs="$(nproc)"
 stage_start=$SECONDS
 stage_done() { echo "-- $1: $((SECONDS - stage_start)) s"; stage_start=$SECONDS; }

@@ -50,6 +50,8 @@ constexpr double kInPlane = 1e-12;
 // Cells with |6 V| at most this fraction of the cube of their longest edge are degenerate (flat up
 // to rounding): they hold no volume, and a ray in their plane would find a chord of noise.
 constexpr double kFlatVolume = 1e-13;
+// Relative padding of a cell's bounding box for the rejection test: far above rounding.
+constexpr double kBoxPad = 1e-9;
 
 }  // namespace
 
@@ -66,6 +68,27 @@ bool cellChord(const ReferenceMesh& mesh, int32_t cell, const Ray& ray, double s
       return false;
     }
   }
+  // A cheap rejection first: the ray against the cell's bounding box, padded so that rounding
+  // never rejects a ray that meets the cell (most candidates of a bin miss it).
+  glm::dvec3 boxLo = glm::min(glm::min(p[0], p[1]), glm::min(p[2], p[3]));
+  glm::dvec3 boxHi = glm::max(glm::max(p[0], p[1]), glm::max(p[2], p[3]));
+  const glm::dvec3 pad = kBoxPad * (boxHi - boxLo + glm::abs(boxLo) + glm::abs(boxHi));
+  boxLo -= pad;
+  boxHi += pad;
+  double enter = startDepth, leave = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    if (ray.direction[a] == 0.0) {
+      if (ray.origin[a] < boxLo[a] || ray.origin[a] > boxHi[a]) return false;
+      continue;
+    }
+    const double inv = 1.0 / ray.direction[a];
+    const double ta = (boxLo[a] - ray.origin[a]) * inv;
+    const double tb = (boxHi[a] - ray.origin[a]) * inv;
+    enter = std::max(enter, std::min(ta, tb));
+    leave = std::min(leave, std::max(ta, tb));
+  }
+  if (!(enter <= leave)) return false;
+
   double longest2 = 0.0;
   for (int i = 0; i < 4; ++i) {
     for (int j = i + 1; j < 4; ++j) {

@@ -264,10 +264,11 @@ TEST(BenchHarness, VtkPeersMatchTheReferenceWhenInstalled) {
                                                     {"vtk-ug-raycast", 0.045},
                                                     {"vtk-projected-tetrahedra", 0.0036},
                                                     {"vtk-fixed-point", 0.053}};
+  std::string skipped;
   for (const auto& r : records) {
     const std::string peer = r.at("settings").at("peer");
     if (r.at("status") == "skipped") {
-      std::cout << peer << ": " << r.at("error").get<std::string>() << "\n";
+      skipped += peer + ": " + r.at("error").get<std::string>() + "; ";
       continue;
     }
     ASSERT_EQ(r.at("status"), "ok") << r.dump();
@@ -278,6 +279,11 @@ TEST(BenchHarness, VtkPeersMatchTheReferenceWhenInstalled) {
     std::cout << peer << " (" << r.at("peer").at("mapper_class").get<std::string>() << "): rmse "
               << rmse << ", max abs " << r.at("accuracy").at("max_abs") << "\n";
     EXPECT_LT(rmse, kRmseBound.at(peer)) << peer;
+  }
+  if (!skipped.empty()) {
+    // The CI installs the peers (scripts/install-deps.sh) and sets VF_REQUIRE_PEERS=1.
+    if (test::requiredByEnvironment("VF_REQUIRE_PEERS")) FAIL() << "peers skipped: " << skipped;
+    GTEST_SKIP() << "peers skipped: " << skipped;
   }
 }
 

@@ -21,6 +21,7 @@
 #include "engine/threads.h"
 #include "passes/bricks/bricks_types.h"
 #include "passes/methods.h"
+#include "tests/support/geometry.h"
 #include "tests/support/test_support.h"
 
 namespace vf {
@@ -235,15 +236,21 @@ TEST_P(BricksKernels, EverySampleIsTakenExactlyOnce) {
     RunStats oneStats, brickedStats;
     render(data, bricksOptions(1, 1, 1, 0.7), camera, 24, 20, &oneStats);
     render(data, bricksOptions(3, 2, 5, 0.7), camera, 24, 20, &brickedStats);
-    // Every pixel's whole lattice, counted from its definition.
-    const detail::BrickGrid grid = detail::buildBricks(*data.volume, {1, 1, 1}, true);
+    // Every pixel's whole lattice, counted from its definition (DESIGN.md "Volume frame"): the
+    // samples t0 + k dt < t1 over the ray's interval [t0, t1) in the volume's box (from the first
+    // to the last voxel centre) clipped to the near depth, dt the step over the ray's length per
+    // unit of depth; that is ceil((t1 - t0) / dt) samples.
     const View view(camera, 24, 20);
+    const Volume& vol = *data.volume;
+    const glm::dvec3 boxHi = vol.origin + glm::dvec3(vol.dims - 1) * vol.spacing;
     std::int64_t lattice = 0;
     for (int y = 0; y < 20; ++y) {
       for (int x = 0; x < 24; ++x) {
-        detail::RayLattice r;
-        if (detail::rayLattice(grid, view, 0.7 * data.volume->spacing.x, x, y, r))
-          lattice += r.count;
+        const Ray ray = view.pixelRay(x, y);
+        const auto [t0, t1] = test::boxInterval(ray, vol.origin, boxHi, view.nearDepth());
+        if (!(t1 > t0)) continue;
+        const double dt = 0.7 * vol.spacing.x / glm::length(ray.direction);
+        lattice += static_cast<std::int64_t>(std::ceil((t1 - t0) / dt));
       }
     }
     EXPECT_GT(lattice, 0) << name;
@@ -375,20 +382,26 @@ TEST(Bricks, FootprintsHoldEveryPixelThatSamplesTheBrick) {
       rects.push_back(detail::brickFootprint(grid, brick, view));
       area += double(rects.back().width()) * std::max(0, rects.back().height());
     }
+    // Every pixel whose centre ray crosses a brick's box (its region between its lattice planes,
+    // beyond the near depth) lies in the brick's footprint.
+    std::int64_t crossings = 0;
     for (int y = 0; y < kH; ++y) {
       for (int x = 0; x < kW; ++x) {
-        detail::RayLattice lattice;
-        if (!detail::rayLattice(grid, view, 0.5 * data.volume->spacing.x, x, y, lattice)) continue;
+        const Ray ray = view.pixelRay(x, y);
         for (std::size_t b = 0; b < grid.bricks.size(); ++b) {
-          std::int64_t k0 = 0, k1 = 0;
-          detail::brickSampleRange(grid, grid.bricks[b], view, lattice, k0, k1);
-          if (k0 >= k1) continue;
+          const detail::Brick& brick = grid.bricks[b];
+          const glm::dvec3 lo = data.volume->origin + glm::dvec3(brick.lo) * data.volume->spacing;
+          const glm::dvec3 hi = data.volume->origin + glm::dvec3(brick.hi) * data.volume->spacing;
+          const auto [t0, t1] = test::boxInterval(ray, lo, hi, view.nearDepth());
+          if (!(t1 > t0)) continue;
+          ++crossings;
           const detail::PixelRect& r = rects[b];
           ASSERT_TRUE(x >= r.x0 && x < r.x1 && y >= r.y0 && y < r.y1)
               << name << ", brick " << b << ", pixel " << x << "," << y;
         }
       }
     }
+    EXPECT_GT(crossings, kW * kH / 2) << name;
     // 216 bricks: whole-image footprints would sum to 216 images. Measured 7-19 images (the
     // bricks along each ray, plus the 3-pixel margins, large at this size), inside the grid 16.
     EXPECT_LT(area / (kW * kH), 30.0) << name;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <limits>
 #include <string>
@@ -227,8 +228,12 @@ TEST(MeshDiagnostics, TiltedTJunctionsSurviveFloatRounding) {
   }
   const MeshQuality q = analyze(mesh);
   EXPECT_EQ(q.nonConformingFaces, 4u * 4 * 2 + 3 * 3 * 2);
-  // Float positions move each face by ~1e-7 of its size.
-  EXPECT_NEAR(q.nonConformingArea, 4.0, 1e-5);
+  // Float positions move each face by ~1e-7 of its size: the area is 4 within 6e-7, and the
+  // overlap the two sides' rounding creates (1.9e-7) is far below the reported tolerance (3e-5:
+  // the plane tolerance times the interface area, plus 1e-9 of the volume).
+  EXPECT_NEAR(q.nonConformingArea, 4.0, 6e-7);
+  EXPECT_LE(q.overlapVolume, 2e-7);
+  EXPECT_NEAR(q.overlapTolerance, 3e-5, 0.5e-5);
   EXPECT_LE(q.overlapVolume, q.overlapTolerance);
   EXPECT_EQ(q.foldedFaces, 0u);
 }
@@ -386,13 +391,22 @@ TEST(MeshDiagnostics, RealSpx) {
   EXPECT_EQ(q.degenerateTets, 0u);
   EXPECT_EQ(q.nonManifoldFaces, 0u);
   EXPECT_EQ(q.unusedVertices, 0u);
-  EXPECT_NEAR(q.sumAbsVolume, 118.38, 0.01);
-  std::cout << "SPX: zero-volume " << q.zeroVolumeTets << ", slivers " << q.sliverTets
-            << " (min radius ratio " << q.minRadiusRatio << "), duplicated vertices "
-            << q.duplicatedVertices << ", folded faces " << q.foldedFaces
-            << ", non-conforming faces " << q.nonConformingFaces << " (area " << q.nonConformingArea
-            << "), overlap volume " << q.overlapVolume << " (lattice volume " << q.latticeVolume
-            << " of " << q.sumAbsVolume << ")\n";
+  EXPECT_NEAR(q.sumAbsVolume, 118.3818, 1e-4);
+  // Measured by volflow info (tests/stability/README.md "Mesh diagnostics").
+  EXPECT_EQ(q.zeroVolumeTets, 0u);
+  EXPECT_EQ(q.sliverTets, 32u);
+  EXPECT_NEAR(q.minRadiusRatio, 1.84e-4, 0.01e-4);
+  EXPECT_EQ(q.duplicatedVertices, 0u);
+  EXPECT_EQ(q.foldedFaces, 0u);
+  EXPECT_EQ(q.nonConformingFaces, 0u);
+  EXPECT_EQ(q.overlapVolume, 0.0);
+  EXPECT_NEAR(q.latticeVolume, 118.3899, 1e-4);
+  std::cout << std::setprecision(8) << "SPX: zero-volume " << q.zeroVolumeTets << ", slivers "
+            << q.sliverTets << " (min radius ratio " << q.minRadiusRatio
+            << "), duplicated vertices " << q.duplicatedVertices << ", folded faces "
+            << q.foldedFaces << ", non-conforming faces " << q.nonConformingFaces << " (area "
+            << q.nonConformingArea << "), overlap volume " << q.overlapVolume << " (lattice volume "
+            << q.latticeVolume << " of " << q.sumAbsVolume << ")\n";
   for (const auto& [key, value] : {std::pair<const char*, double>{"zero_volume", q.zeroVolumeTets},
                                    {"slivers", q.sliverTets},
                                    {"min_radius_ratio", q.minRadiusRatio},
@@ -401,6 +415,29 @@ TEST(MeshDiagnostics, RealSpx) {
                                    {"non_conforming_faces", q.nonConformingFaces},
                                    {"overlap_volume", q.overlapVolume}})
     RecordProperty(key, std::to_string(value));
+}
+
+TEST(MeshDiagnostics, RealBluntFin) {
+  // The PLOT3D Blunt Fin split into tets: its boundary-layer cells are slivers, some flat; it is
+  // conforming and nothing overlaps.
+  VF_REAL_DATA_OR_SKIP(xyz, "bluntfin/bluntfinxyz.bin");
+  VF_REAL_DATA_OR_SKIP(solution, "bluntfin/bluntfinq.bin");
+  const MeshQuality q = analyze(readPlot3dMesh(xyz, solution, ""));
+  std::cout << "Blunt Fin: tets " << q.positiveTets + q.negativeTets + q.degenerateTets
+            << ", zero-volume " << q.zeroVolumeTets << " (degenerate " << q.degenerateTets
+            << "), duplicated vertices " << q.duplicatedVertices << ", slivers " << q.sliverTets
+            << " (min radius ratio " << q.minRadiusRatio << "), non-conforming "
+            << q.nonConformingFaces << ", overlap " << q.overlapVolume << "\n";
+  EXPECT_EQ(q.positiveTets + q.negativeTets + q.degenerateTets, 187395u);
+  EXPECT_EQ(q.zeroVolumeTets, 151u);
+  EXPECT_EQ(q.degenerateTets, 77u);
+  EXPECT_EQ(q.duplicatedVertices, 39u);
+  EXPECT_EQ(q.sliverTets, 75430u);
+  EXPECT_NEAR(q.minRadiusRatio, 5e-4, 0.5e-4);
+  EXPECT_EQ(q.nonConformingFaces, 0u);
+  EXPECT_EQ(q.foldedFaces, 0u);
+  EXPECT_EQ(q.nonManifoldFaces, 0u);
+  EXPECT_LE(q.overlapVolume, q.overlapTolerance);
 }
 
 TEST(MeshDiagnostics, RealLoxPostHasAnInnerSeam) {

@@ -5,9 +5,15 @@
 #include <array>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <system_error>
 
 namespace vf::test {
+
+bool requiredByEnvironment(const char* variable) {
+  const char* value = std::getenv(variable);
+  return value != nullptr && std::string(value) == "1";
+}
 
 std::optional<std::filesystem::path> realDataPath(const std::string& relative) {
   const auto path =

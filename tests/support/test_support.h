@@ -25,8 +25,19 @@ CommandResult runVolflow(const std::string& arguments);
 
 }  // namespace vf::test
 
-// Skips the current test with a clear message when the real dataset is missing.
-#define VF_REAL_DATA_OR_SKIP(var, relative)                                            \
-  const auto var##Opt = ::vf::test::realDataPath(relative);                            \
-  if (!var##Opt) GTEST_SKIP() << "real data absent: ../shared/data/real/" << relative; \
+namespace vf::test {
+// Whether the environment variable is set to 1: the CI (scripts/test.sh) sets VF_REQUIRE_DATA and
+// VF_REQUIRE_PEERS so that what it cannot run fails instead of passing as a skip.
+bool requiredByEnvironment(const char* variable);
+}  // namespace vf::test
+
+// Skips the current test with a clear message when the real dataset is missing; fails instead
+// under VF_REQUIRE_DATA=1.
+#define VF_REAL_DATA_OR_SKIP(var, relative)                                               \
+  const auto var##Opt = ::vf::test::realDataPath(relative);                               \
+  if (!var##Opt) {                                                                        \
+    if (::vf::test::requiredByEnvironment("VF_REQUIRE_DATA"))                             \
+      FAIL() << "real data absent (VF_REQUIRE_DATA=1): ../shared/data/real/" << relative; \
+    GTEST_SKIP() << "real data absent: ../shared/data/real/" << relative;                 \
+  }                                                                                       \
   const std::filesystem::path var = *var##Opt

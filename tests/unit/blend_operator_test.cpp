@@ -27,11 +27,14 @@ constexpr float kRegroupTolerance = 1e-6f;
 // while a wrong order gives errors of order 0.1.
 constexpr float kLongChainTolerance = 4e-6f;
 
-// Seeds are printed so that a failure can be replayed: VF_TEST_SEED=<seed> reruns with it.
+// A fixed seed per test, so that every run tests the same values; VF_TEST_SEED=<seed> explores
+// others (the seed is printed).
 std::mt19937 seededEngine(const char* test) {
-  const char* fixed = std::getenv("VF_TEST_SEED");
-  const std::uint32_t seed =
-      fixed ? static_cast<std::uint32_t>(std::strtoul(fixed, nullptr, 10)) : std::random_device{}();
+  const char* chosen = std::getenv("VF_TEST_SEED");
+  std::uint32_t seed = 2166136261u;  // FNV-1a of the test's name
+  for (const char* c = test; *c != '\0'; ++c)
+    seed = (seed ^ static_cast<unsigned char>(*c)) * 16777619u;
+  if (chosen != nullptr) seed = static_cast<std::uint32_t>(std::strtoul(chosen, nullptr, 10));
   std::cout << test << ": seed " << seed << " (replay with VF_TEST_SEED=" << seed << ")\n";
   return std::mt19937(seed);
 }
