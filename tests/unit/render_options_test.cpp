@@ -176,12 +176,13 @@ TEST(UnreadOptions, AnOptionTheMethodDoesNotReadIsAUsageErrorNamingKeyAndMethod)
   EXPECT_NE(scene.find("s.json: key 'render.early_termination': method 'zsweep'"),
             std::string::npos)
       << scene;
-  // Whether an option is read may depend on the data and on other options.
-  EXPECT_NE(unreadOf(given({{"method", "reference"}, {"integrator", "partial"}}), DataKind::Volume),
+  // The reference integrates with its own quadrature: it reads neither an integrator nor a step.
+  EXPECT_NE(unreadOf(given({{"method", "reference"}, {"integrator", "partial"}}), DataKind::Mesh),
             "");
-  EXPECT_EQ(unreadOf(given({{"method", "reference"}, {"integrator", "partial"}}), DataKind::Mesh),
+  EXPECT_NE(unreadOf(given({{"method", "reference"}, {"step", "0.5"}}), DataKind::Volume), "");
+  EXPECT_EQ(unreadOf(given({{"method", "raycast"}, {"integrator", "partial"}}), DataKind::Mesh),
             "");
-  EXPECT_EQ(unreadOf(given({{"method", "reference"}, {"step", "0.5"}}), DataKind::Volume), "");
+  // Whether an option is read may depend on other options.
   EXPECT_NE(unreadOf(given({{"bvh_quality", "low"}}), DataKind::Mesh), "");  // octree
   EXPECT_EQ(unreadOf(given({{"index", "bvh"}, {"bvh_quality", "low"}}), DataKind::Mesh), "");
   EXPECT_EQ(unreadOf(given({{"method", "raycast"}, {"bvh_quality", "low"}}), DataKind::Mesh), "");
