@@ -8,8 +8,8 @@
 #include <cctype>
 #include <cmath>
 #include <string>
-#include <type_traits>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "datasets/file_read.h"
