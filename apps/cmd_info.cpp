@@ -142,8 +142,8 @@ Json volumeInfo(const Volume& v, const std::string& name, double readSeconds) {
   j["voxels"] = v.voxelCount();
   j["spacing"] = vec3(v.spacing);
   j["origin"] = vec3(v.origin);
-  j["bounds"] = {{"lo", vec3(v.origin)},
-                 {"hi", vec3(v.origin + glm::dvec3(glm::max(v.dims - 1, 0)) * v.spacing)}};
+  const Bounds3 bounds = volumeBounds(v);
+  j["bounds"] = {{"lo", vec3(bounds.lo)}, {"hi", vec3(bounds.hi)}};
   j["scalar_type"] = scalarTypeName(v.sourceType);
   Json field{{"name", v.fieldName}};
   if (!v.voxels.empty()) {

@@ -84,18 +84,6 @@ std::filesystem::path framePath(const std::filesystem::path& output, int frame, 
   return output.parent_path() / (output.stem().string() + index + output.extension().string());
 }
 
-// The camera turned about its view-up axis through the focal point (Rodrigues' rotation).
-Camera orbit(const Camera& camera, double angleDeg) {
-  const double a = angleDeg * std::numbers::pi / 180.0;
-  const glm::dvec3 k = glm::normalize(camera.viewUp);
-  const glm::dvec3 v = camera.position - camera.focalPoint;
-  const glm::dvec3 rotated =
-      v * std::cos(a) + glm::cross(k, v) * std::sin(a) + k * glm::dot(k, v) * (1.0 - std::cos(a));
-  Camera out = camera;
-  out.position = camera.focalPoint + rotated;
-  return out;
-}
-
 Json statsJson(const RunStats& s) {
   Json j;
   j["seconds"] = s.seconds;
@@ -182,7 +170,8 @@ void runRenderOnRanks(const RenderArgs& args, const Scene& scene, const RenderOp
   request.cameras = [&](const Camera& camera) {
     std::vector<Camera> cameras;
     for (int f = 0; f < frames; ++f) {
-      cameras.push_back(frames == 1 ? camera : orbit(camera, args.orbitDeg * f / frames));
+      cameras.push_back(frames == 1 ? camera
+                                    : orbitCamera(camera, args.orbitDeg * f / frames, 0.0));
     }
     return cameras;
   };
@@ -291,7 +280,7 @@ void runRender(const RenderArgs& args) {
   const int frames = args.frames;
   std::vector<Camera> cameras;
   for (int f = 0; f < frames; ++f) {
-    cameras.push_back(frames == 1 ? camera : orbit(camera, args.orbitDeg * f / frames));
+    cameras.push_back(frames == 1 ? camera : orbitCamera(camera, args.orbitDeg * f / frames, 0.0));
   }
   // Every frame goes to a temporary first; all are renamed into place only once every frame has
   // rendered and been written, so a failure leaves no output and clobbers nothing.

@@ -108,18 +108,21 @@ SceneData loadSceneData(const Scene& scene) {
     throw DataError(scene.sourceName + ": the scene names neither a mesh nor a volume");
   }
   checkFileFitsBudget(scene.volumePath, maxBytes);
-  auto volume = std::make_shared<const Volume>(readVolume(scene.volumePath));
-  checkMemoryBudget(volume->bytes(), maxBytes, scene.volumePath.string() + " (voxels)");
-  if (!scene.field.empty() && scene.field != volume->fieldName) {
+  Volume volume = readVolume(scene.volumePath);
+  checkMemoryBudget(volume.bytes(), maxBytes, scene.volumePath.string() + " (voxels)");
+  return volumeSceneData(std::move(volume), scene);
+}
+
+SceneData volumeSceneData(Volume volume, const Scene& scene) {
+  if (!scene.field.empty() && scene.field != volume.fieldName) {
     throwAtKey(scene.sourceName, "field",
-               "no field named '" + scene.field + "' (have: " + volume->fieldName + ")");
+               "no field named '" + scene.field + "' (have: " + volume.fieldName + ")");
   }
   SceneData data;
-  data.bounds.lo = volume->origin;
-  data.bounds.hi = volume->origin + glm::dvec3(glm::max(volume->dims - 1, 0)) * volume->spacing;
-  const auto [lo, hi] = valueRange(volume->voxels);
+  data.bounds = volumeBounds(volume);
+  const auto [lo, hi] = valueRange(volume.voxels);
   data.transferFunction = sceneTransferFunction(scene, lo, hi, data.bounds);
-  data.volume = std::move(volume);
+  data.volume = std::make_shared<const Volume>(std::move(volume));
   return data;
 }
 

@@ -13,6 +13,10 @@ SceneData loadSceneData(const Scene& scene);
 // default over the field's range, topology and bounds; `scene.sourceName` names it in errors.
 SceneData meshSceneData(TetMesh mesh, const Scene& scene);
 
+// The same for a volume already in memory: the scene's field must be the volume's, its transfer
+// function or the default over the voxel range, and the bounds.
+SceneData volumeSceneData(Volume volume, const Scene& scene);
+
 // The scene `volflow render` draws without a scene file: the SPX-style mesh, framed.
 Scene builtInScene();
 // The built-in scene's data without reading any file.

@@ -11,6 +11,33 @@
 
 namespace vf {
 
+namespace {
+
+// Rodrigues' rotation of v about axis by the given angle.
+glm::dvec3 rotateAbout(const glm::dvec3& v, const glm::dvec3& axis, double radians) {
+  const glm::dvec3 k = glm::normalize(axis);
+  return v * std::cos(radians) + glm::cross(k, v) * std::sin(radians) +
+         k * glm::dot(k, v) * (1.0 - std::cos(radians));
+}
+
+}  // namespace
+
+Camera orbitCamera(Camera camera, double azimuthDeg, double elevationDeg) {
+  glm::dvec3 offset = camera.position - camera.focalPoint;
+  if (azimuthDeg != 0.0) {
+    offset = rotateAbout(offset, camera.viewUp, azimuthDeg * std::numbers::pi / 180.0);
+  }
+  if (elevationDeg != 0.0) {
+    // vtkCamera::Elevation turns about minus the view's right axis, so that a positive angle
+    // raises the camera towards the view-up.
+    const glm::dvec3 left = glm::cross(offset, camera.viewUp);
+    offset = rotateAbout(offset, left, elevationDeg * std::numbers::pi / 180.0);
+    camera.viewUp = rotateAbout(camera.viewUp, left, elevationDeg * std::numbers::pi / 180.0);
+  }
+  camera.position = camera.focalPoint + offset;
+  return camera;
+}
+
 Camera frameBounds(const Bounds3& bounds, double viewAngleDeg) {
   const glm::dvec3 center = 0.5 * (bounds.lo + bounds.hi);
   double radius = 0.5 * glm::length(bounds.hi - bounds.lo);

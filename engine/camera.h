@@ -29,6 +29,12 @@ struct Camera {
 // A camera that frames the bounds from the +z side, as VTK's ResetCamera does.
 Camera frameBounds(const Bounds3& bounds, double viewAngleDeg = 30.0);
 
+// The camera turned about its focal point as vtkCamera::Azimuth(azimuthDeg) then
+// Elevation(elevationDeg) do: azimuth about the view-up (right-handed), elevation about the
+// view's left axis (a positive angle raises the camera towards the view-up). Unlike VTK, the
+// elevation turns the view-up along, so that it stays orthogonal to the view direction.
+Camera orbitCamera(Camera camera, double azimuthDeg, double elevationDeg);
+
 // Throws DataError naming the key ("camera.view_up", ...) for a degenerate camera.
 void validateCamera(const Camera& camera, const char* sourceName);
 

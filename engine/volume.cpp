@@ -1,5 +1,7 @@
 #include "engine/volume.h"
 
+#include <glm/common.hpp>
+
 namespace vf {
 
 const char* scalarTypeName(ScalarType type) {
@@ -14,6 +16,11 @@ const char* scalarTypeName(ScalarType type) {
       return "f32";
   }
   return "unknown";
+}
+
+Bounds3 volumeBounds(const Volume& volume) {
+  return {volume.origin,
+          volume.origin + glm::dvec3(glm::max(volume.dims - 1, glm::ivec3(0))) * volume.spacing};
 }
 
 }  // namespace vf

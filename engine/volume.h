@@ -6,6 +6,8 @@
 
 #include <glm/vec3.hpp>
 
+#include "engine/bounds.h"
+
 namespace vf {
 
 enum class ScalarType { U8, U16, I16, F32 };
@@ -33,5 +35,8 @@ struct Volume {
 };
 
 const char* scalarTypeName(ScalarType type);
+
+// The box the voxel centres span: origin to origin + (dims - 1) * spacing.
+Bounds3 volumeBounds(const Volume& volume);
 
 }  // namespace vf
