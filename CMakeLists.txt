@@ -23,6 +23,9 @@ add_subdirectory(engine)
 add_subdirectory(datasets)
 add_subdirectory(passes)
 add_subdirectory(distributed)
+# The bench harness is part of the application (`volflow bench`), built with or without the
+# micro-benchmarks below.
+add_subdirectory(bench/harness)
 add_subdirectory(apps)
 if(VF_BUILD_TESTS)
   enable_testing()

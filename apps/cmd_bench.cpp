@@ -1,7 +1,7 @@
 #include <memory>
 
-#include "apps/bench_harness.h"
 #include "apps/commands.h"
+#include "bench/harness/harness.h"
 #include "engine/error.h"
 
 namespace vf::app {

@@ -1,4 +1,4 @@
-#include "apps/bench_results.h"
+#include "bench/harness/results.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -10,9 +10,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <limits>
 #include <map>
+#include <numeric>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -20,6 +22,7 @@
 
 #include <oneapi/tbb/version.h>
 
+#include "bench/harness/processes.h"
 #include "engine/atomic_file.h"
 #include "engine/error.h"
 
@@ -35,30 +38,6 @@ std::string trim(const std::string& s) {
   if (b == std::string::npos) return "";
   const auto e = s.find_last_not_of(" \t\r\n");
   return s.substr(b, e - b + 1);
-}
-
-// stdout of a shell command, trimmed ("" when it fails).
-std::string commandOutput(const std::string& command) {
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return "";
-  std::string out;
-  char buffer[512];
-  std::size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
-  const int status = pclose(pipe);
-  return status == 0 ? trim(out) : "";
-}
-
-std::string shellQuote(const std::string& s) {
-  std::string out = "'";
-  for (const char c : s) {
-    if (c == '\'') {
-      out += "'\\''";
-    } else {
-      out += c;
-    }
-  }
-  return out + "'";
 }
 
 std::string compilerName() {
@@ -134,6 +113,54 @@ std::string csvField(const std::string& s) {
 
 }  // namespace
 
+std::string utcNow() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char out[32];
+  std::strftime(out, sizeof out, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return out;
+}
+
+Spread spreadOf(std::vector<double> v) {
+  Spread s;
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  s.min = v.front();
+  s.max = v.back();
+  const std::size_t n = v.size();
+  s.median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  s.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(n);
+  return s;
+}
+
+Record spreadRecord(const Spread& s, bool withMean) {
+  Record r;
+  r["min"] = s.min;
+  r["median"] = s.median;
+  r["max"] = s.max;
+  if (withMean) r["mean"] = s.mean;
+  return r;
+}
+
+Record cameraRecord(const Camera& c) {
+  Record r;
+  r["position"] = {c.position.x, c.position.y, c.position.z};
+  r["focal_point"] = {c.focalPoint.x, c.focalPoint.y, c.focalPoint.z};
+  r["view_up"] = {c.viewUp.x, c.viewUp.y, c.viewUp.z};
+  r["view_angle"] = c.viewAngleDeg;
+  r["parallel_projection"] = c.parallelProjection;
+  r["parallel_scale"] = c.parallelScale;
+  r["near_depth"] = c.nearDepth;
+  return r;
+}
+
+double loadAverage() {
+  double load = -1.0;
+  std::ifstream("/proc/loadavg") >> load;
+  return load;
+}
+
 Record describeMachine(const std::filesystem::path& repoHint) {
   Record m;
   std::string cpu;
@@ -178,6 +205,7 @@ Record describeMachine(const std::filesystem::path& repoHint) {
   m["build_type"] = VF_BUILD_TYPE;
   m["sanitizers"] = sanitizerNames();
   m["tbb"] = std::to_string(TBB_VERSION_MAJOR) + "." + std::to_string(TBB_VERSION_MINOR);
+  if (const double load = loadAverage(); load >= 0.0) m["load_average"] = load;
   const std::string dir = shellQuote(repoHint.empty() ? "." : repoHint.string());
   const std::string commit = commandOutput("git -C " + dir + " rev-parse HEAD 2>/dev/null");
   m["git_commit"] = commit;

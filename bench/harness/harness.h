@@ -1,6 +1,7 @@
 #pragma once
-// `volflow bench`: runs the points of a config (apps/bench_config.h), one JSON record per run
-// (apps/bench_results.h), with reference images cached per scene, camera and size, then charts.
+// `volflow bench`: runs the points of a config (bench/harness/config.h), one JSON record per run
+// (bench/harness/results.h), with reference images cached per scene, camera and size, then charts.
+// bench/harness/README.md maps the folder.
 #include <filesystem>
 #include <string>
 

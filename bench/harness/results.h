@@ -7,12 +7,43 @@
 
 #include <nlohmann/json.hpp>
 
+#include "engine/camera.h"
+
 namespace vf::bench {
 
 using Record = nlohmann::ordered_json;
 
-// CPU model, cores, memory, compiler, build type, TBB version and the git commit of the
-// repository that holds repoHint (empty when git or the repository is unavailable).
+// Version of the record layout; a reader of results.jsonl checks it.
+constexpr int kRecordSchema = 1;
+
+// The current time as ISO 8601 UTC ("2026-01-31T12:00:00Z").
+std::string utcNow();
+
+// Smallest, median, largest and mean of a list of samples (all 0 for an empty list).
+struct Spread {
+  double min = 0, median = 0, max = 0, mean = 0;
+};
+Spread spreadOf(std::vector<double> samples);
+Record spreadRecord(const Spread& spread, bool withMean);
+
+// A map's entries as an object (an empty map gives {}, not null).
+template <class Map>
+Record mapRecord(const Map& map) {
+  Record r = Record::object();
+  for (const auto& [k, v] : map) r[k] = v;
+  return r;
+}
+
+// Position, focal point, view-up, angle, projection and near depth (the peer reads these keys).
+Record cameraRecord(const Camera& camera);
+
+// The 1-minute load average (-1 when unknown): timings are only comparable on an otherwise idle
+// machine, and the load says how idle it was.
+double loadAverage();
+
+// CPU model, cores, memory, OS, compiler, build type, TBB version, the 1-minute load average, and
+// the git commit of the repository that holds repoHint (empty when git or the repository is
+// unavailable).
 Record describeMachine(const std::filesystem::path& repoHint);
 
 // Appends one record as one line with a single write and fsyncs it.

@@ -1,4 +1,4 @@
-#include "apps/bench_peer.h"
+#include "bench/harness/peer.h"
 
 #include <algorithm>
 #include <cstdlib>
@@ -7,18 +7,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "apps/bench_config.h"
+#include "bench/harness/config.h"
+#include "bench/harness/processes.h"
 #include "datasets/mesh_io.h"
 #include "engine/error.h"
 
 namespace vf::bench {
 namespace {
-
-std::string quoted(const std::string& s) {
-  std::string out = "'";
-  for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
 
 bool succeeds(const std::string& command) {
   return std::system(command.c_str()) == 0;
@@ -53,15 +48,7 @@ PeerRun runPeer(const PeerRequest& request, const SceneData& data, const Camera&
     run.unavailable = "peer: " + script.string() + " not found";
     return run;
   }
-  // pyenv and virtualenv pythons usually lack Debian's python3-vtk9; the system one has it.
-  std::string python;
-  for (const char* candidate : {"python3", "/usr/bin/python3"}) {
-    if (succeeds(std::string(candidate) + " " + quoted(script.string()) +
-                 " probe >/dev/null 2>&1")) {
-      python = candidate;
-      break;
-    }
-  }
+  const std::string python = findPython(shellQuote(script.string()) + " probe");
   if (python.empty()) {
     run.unavailable = "peer: no python3 can import vtk (Debian: apt-get install python3-vtk9)";
     return run;
@@ -84,7 +71,7 @@ PeerRun runPeer(const PeerRequest& request, const SceneData& data, const Camera&
     const int w = std::max(request.widthPx, 1280);
     const int h = std::max(request.heightPx, 1024);
     prefix = "xvfb-run -a -s " +
-             quoted("-screen 0 " + std::to_string(w) + "x" + std::to_string(h) + "x24") + " ";
+             shellQuote("-screen 0 " + std::to_string(w) + "x" + std::to_string(h) + "x24") + " ";
   }
 
   std::filesystem::create_directories(workDir);
@@ -114,12 +101,7 @@ PeerRun runPeer(const PeerRequest& request, const SceneData& data, const Camera&
   for (const auto& n : tf.opacityNodes()) opacity.push_back({n.scalar, n.opacity});
   in["transfer_function"] = {
       {"color", color}, {"opacity", opacity}, {"unit_distance", tf.unitDistance()}};
-  in["camera"] = {{"position", vec3(camera.position)},
-                  {"focal_point", vec3(camera.focalPoint)},
-                  {"view_up", vec3(camera.viewUp)},
-                  {"view_angle", camera.viewAngleDeg},
-                  {"parallel_projection", camera.parallelProjection},
-                  {"parallel_scale", camera.parallelScale}};
+  in["camera"] = nlohmann::json::parse(cameraRecord(camera).dump());
   in["width"] = request.widthPx;
   in["height"] = request.heightPx;
   in["threads"] = request.threads;
@@ -134,9 +116,9 @@ PeerRun runPeer(const PeerRequest& request, const SceneData& data, const Camera&
   std::ofstream(inPath) << in.dump(1) << "\n";
   std::filesystem::remove(outPath);
 
-  const std::string command = prefix + python + " " + quoted(script.string()) + " run " +
-                              quoted(inPath.string()) + " " + quoted(outPath.string());
-  if (!succeeds(command + " >" + quoted(log.string()) + " 2>&1") ||
+  const std::string command = prefix + python + " " + shellQuote(script.string()) + " run " +
+                              shellQuote(inPath.string()) + " " + shellQuote(outPath.string());
+  if (!succeeds(command + " >" + shellQuote(log.string()) + " 2>&1") ||
       !std::filesystem::exists(outPath)) {
     throw DataError("peer " + request.peer + " failed: " + tailOf(log, 400));
   }

@@ -1,4 +1,4 @@
-#include "apps/bench_config.h"
+#include "bench/harness/config.h"
 
 #include <algorithm>
 #include <cstdint>

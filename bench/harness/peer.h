@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "apps/bench_results.h"
+#include "bench/harness/results.h"
 #include "engine/camera.h"
 #include "engine/image.h"
 #include "engine/renderer.h"
