@@ -56,8 +56,7 @@ void BM_BrickCasting(benchmark::State& state) {
   options.stepVoxels = 1.0;
   const detail::BricksSetup setup = detail::makeBricksSetup(
       volume, benchTransfer(sparse, unitVoxels * volume.spacing.x), options);
-  Bounds3 bounds{volume.origin, volume.origin + glm::dvec3(volume.dims - 1) * volume.spacing};
-  const View view(frameBounds(bounds), kImageSide, kImageSide);
+  const View view(frameBounds(volumeBounds(volume)), kImageSide, kImageSide);
   const std::vector<int> order = detail::visibilityOrder(setup.grid, view);
   std::int64_t samples = 0;
   double cpuSeconds = 0.0, wallSeconds = 0.0;
@@ -159,16 +158,6 @@ BENCHMARK(BM_Blending)
     ->UseRealTime()
     ->MinTime(1.0);
 
-// The camera turned about its view-up through the focal point (as vtkCamera::Azimuth).
-Camera orbitCamera(Camera c, double degrees) {
-  const double radians = degrees * 3.14159265358979323846 / 180.0;
-  const glm::dvec3 k = glm::normalize(c.viewUp);
-  const glm::dvec3 v = c.position - c.focalPoint;
-  c.position = c.focalPoint + v * std::cos(radians) + glm::cross(k, v) * std::sin(radians) +
-               k * glm::dot(k, v) * (1.0 - std::cos(radians));
-  return c;
-}
-
 // Arguments: bricks per axis (2: 8 bricks, 4: 64 bricks). One iteration is the whole orbit of 36
 // frames on the 256^3 volume at 1024^2 with the sparse transfer function (empty bricks skipped, as
 // the method does); counters: sustained fps, and per-frame latency median / max in ms, with the
@@ -179,7 +168,7 @@ void BM_Orbit(benchmark::State& state) {
   const int bricks = static_cast<int>(state.range(0));
   SceneData data;
   Volume volume = makeMarschnerLobbVolume(kVolumeSide);
-  data.bounds = {volume.origin, volume.origin + glm::dvec3(volume.dims - 1) * volume.spacing};
+  data.bounds = volumeBounds(volume);
   data.transferFunction = benchTransfer(true, 2.0 * volume.spacing.x);
   data.volume = std::make_shared<const Volume>(std::move(volume));
   RenderOptions options;
@@ -197,7 +186,7 @@ void BM_Orbit(benchmark::State& state) {
       RunStats stats;
       const Stopwatch frame;
       Image image = renderer->renderFrame(
-          View(orbitCamera(start, 360.0 * f / kFrames), kImageSide, kImageSide), stats);
+          View(orbitCamera(start, 360.0 * f / kFrames, 0.0), kImageSide, kImageSide), stats);
       benchmark::DoNotOptimize(image.pixels.data());
       latency.push_back(frame.seconds());
       casting.push_back(stats.seconds["brick_casting"]);

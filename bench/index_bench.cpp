@@ -117,14 +117,24 @@ struct FrameTruth {
   std::vector<std::size_t> rectHits;  // per tile: faces whose rect overlaps it
 };
 
-bool touches(const std::array<glm::dvec2, 3>& tri, const ScreenRect& r) {
-  double minX = tri[0].x, maxX = minX, minY = tri[0].y, maxY = minY;
+// The screen box of a projected triangle.
+struct TriangleBox {
+  double minX, maxX, minY, maxY;
+};
+
+TriangleBox boxOf(const std::array<glm::dvec2, 3>& tri) {
+  TriangleBox b{tri[0].x, tri[0].x, tri[0].y, tri[0].y};
   for (const auto& p : tri) {
-    minX = std::min(minX, p.x);
-    maxX = std::max(maxX, p.x);
-    minY = std::min(minY, p.y);
-    maxY = std::max(maxY, p.y);
+    b.minX = std::min(b.minX, p.x);
+    b.maxX = std::max(b.maxX, p.x);
+    b.minY = std::min(b.minY, p.y);
+    b.maxY = std::max(b.maxY, p.y);
   }
+  return b;
+}
+
+bool touches(const std::array<glm::dvec2, 3>& tri, const ScreenRect& r) {
+  const auto [minX, maxX, minY, maxY] = boxOf(tri);
   if (maxX < r.x0 || minX > r.x1 || maxY < r.y0 || minY > r.y1) return false;
   const std::array<glm::dvec2, 4> corners{
       glm::dvec2{r.x0, r.y0}, {r.x1, r.y0}, {r.x1, r.y1}, {r.x0, r.y1}};
@@ -157,13 +167,7 @@ FrameTruth frameTruth(const SceneData& data, const View& view, int grid) {
   for (const TriFace& f : topo.faces) {
     std::array<glm::dvec2, 3> tri;
     for (int k = 0; k < 3; ++k) tri[k] = view.project(glm::dvec3(mesh.positions[f[k]]));
-    double minX = tri[0].x, maxX = minX, minY = tri[0].y, maxY = minY;
-    for (const auto& p : tri) {
-      minX = std::min(minX, p.x);
-      maxX = std::max(maxX, p.x);
-      minY = std::min(minY, p.y);
-      maxY = std::max(maxY, p.y);
-    }
+    const auto [minX, maxX, minY, maxY] = boxOf(tri);
     ScreenRect rect{static_cast<float>(std::max(0.0, std::ceil(minX - 0.5))),
                     static_cast<float>(std::max(0.0, std::ceil(minY - 0.5))),
                     static_cast<float>(std::min<double>(kImagePx, std::floor(maxX - 0.5) + 1)),
@@ -258,21 +262,9 @@ void frameBenchmark(benchmark::State& state, Workspace& ws, const std::string& m
   RunStats setup;
   const auto renderer = makeRenderer(data, optionsFor(choice, grid), setup);
   const View view = viewOf(data);
-  {
-    // The first frame also allocates the frame setup and the per-thread pools: not timed.
-    RunStats warmUp;
-    benchmark::DoNotOptimize(renderer->renderFrame(view, warmUp).pixels.data());
-  }
-  RunStats total;
-  int frames = 0;
-  for (auto _ : state) {
-    RunStats stats;
-    Image image = renderer->renderFrame(view, stats);
-    benchmark::DoNotOptimize(image.pixels.data());
-    total.merge(stats);
-    ++frames;
-  }
-  const double n = frames > 0 ? frames : 1;
+  bench::FrameTotals timed = bench::timeFrames(state, *renderer, view, true);
+  RunStats& total = timed.total;
+  const double n = timed.frames > 0 ? timed.frames : 1;
   const double threads = static_cast<double>(maxConcurrency());
   const double frameSeconds = total.seconds["frame"] / n;
   state.counters["frame_s"] = frameSeconds;
@@ -286,6 +278,25 @@ void frameBenchmark(benchmark::State& state, Workspace& ws, const std::string& m
       static_cast<double>(total.counts["faces_projected_in_several_tiles"]) / n;
   state.counters["index_build_s"] = setup.seconds["index_build"];
   state.counters["index_bytes"] = static_cast<double>(setup.counts["index_bytes"]);
+}
+
+using GridBenchmark = void (*)(benchmark::State&, Workspace&, const std::string&,
+                               const IndexChoice&, int);
+
+// KIND/<mesh>/<index>/<grid>x<grid> for the grids 8 to 64; iterations > 0 fixes their number.
+void registerPerGrid(const std::string& kind, const std::string& mesh, const IndexChoice& choice,
+                     Workspace& ws, GridBenchmark run, int iterations) {
+  for (const int grid : {8, 16, 32, 64}) {
+    const std::string name = kind + "/" + mesh + "/" + choice.name + "/" + std::to_string(grid) +
+                             "x" + std::to_string(grid);
+    auto* registered =
+        benchmark::RegisterBenchmark(
+            name.c_str(),
+            [&ws, mesh, choice, grid, run](benchmark::State& s) { run(s, ws, mesh, choice, grid); })
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
+    if (iterations > 0) registered->Iterations(iterations);
+  }
 }
 
 }  // namespace
@@ -324,32 +335,13 @@ int main(int argc, char** argv) {
   }
   for (const auto& [name, data] : ws.meshes) {
     for (const vf::IndexChoice& choice : vf::kIndexes) {
-      for (const int grid : {8, 16, 32, 64}) {
-        benchmark::RegisterBenchmark(("query/" + name + "/" + choice.name + "/" +
-                                      std::to_string(grid) + "x" + std::to_string(grid))
-                                         .c_str(),
-                                     [&ws, name, choice, grid](benchmark::State& s) {
-                                       vf::queryBenchmark(s, ws, name, choice, grid);
-                                     })
-            ->Unit(benchmark::kMillisecond)
-            ->UseRealTime();
-      }
+      vf::registerPerGrid("query", name, choice, ws, vf::queryBenchmark, 0);
     }
   }
   for (const auto& [name, data] : ws.meshes) {
     for (const vf::IndexChoice& choice : vf::kIndexes) {
       if (choice.name == "bvh-low" || choice.name == "bvh-high") continue;  // as bvh, see query
-      for (const int grid : {8, 16, 32, 64}) {
-        benchmark::RegisterBenchmark(("frame/" + name + "/" + choice.name + "/" +
-                                      std::to_string(grid) + "x" + std::to_string(grid))
-                                         .c_str(),
-                                     [&ws, name, choice, grid](benchmark::State& s) {
-                                       vf::frameBenchmark(s, ws, name, choice, grid);
-                                     })
-            ->Unit(benchmark::kMillisecond)
-            ->UseRealTime()
-            ->Iterations(1);
-      }
+      vf::registerPerGrid("frame", name, choice, ws, vf::frameBenchmark, 1);
     }
   }
   benchmark::RunSpecifiedBenchmarks();

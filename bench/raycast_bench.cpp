@@ -28,24 +28,6 @@
 namespace vf {
 namespace {
 
-// Datasets built on first use and kept for the whole run.
-class Datasets {
- public:
-  const SceneData& get(int levels) {
-    auto it = data_.find(levels);
-    if (it == data_.end()) {
-      it = data_
-               .emplace(levels,
-                        bench::benchSceneData(subdivideMesh(bench::spxOrBuiltInMesh(), levels)))
-               .first;
-    }
-    return it->second;
-  }
-
- private:
-  std::map<int, SceneData> data_;
-};
-
 struct Point {
   const char* name;
   int levels, sizePx, threads;
@@ -53,7 +35,7 @@ struct Point {
   BvhQuality quality = BvhQuality::Medium;
 };
 
-void frameBenchmark(benchmark::State& state, Datasets& datasets, const Point& p) {
+void frameBenchmark(benchmark::State& state, bench::SubdividedSpx& datasets, const Point& p) {
   const SceneData& data = datasets.get(p.levels);
   const ThreadLimit limit(p.threads);
   RenderOptions options;
@@ -63,15 +45,9 @@ void frameBenchmark(benchmark::State& state, Datasets& datasets, const Point& p)
   RunStats setup;
   const auto renderer = makeRenderer(data, options, setup);
   const View view(frameBounds(data.bounds), p.sizePx, p.sizePx);
-  RunStats total;
-  int frames = 0;
-  for (auto _ : state) {
-    RunStats stats;
-    Image image = renderer->renderFrame(view, stats);
-    benchmark::DoNotOptimize(image.pixels.data());
-    total.merge(stats);
-    ++frames;
-  }
+  bench::FrameTotals timed = bench::timeFrames(state, *renderer, view, false);
+  RunStats& total = timed.total;
+  const int frames = timed.frames;
   const double n = frames > 0 ? frames : 1;
   const auto tets = static_cast<double>(data.mesh->tetCount());
   state.counters["tets"] = tets;
@@ -90,7 +66,7 @@ void frameBenchmark(benchmark::State& state, Datasets& datasets, const Point& p)
 int main(int argc, char** argv) {
   using vf::BvhQuality;
   using vf::IntegratorKind;
-  vf::Datasets datasets;
+  vf::bench::SubdividedSpx datasets;
   const vf::Point points[] = {
       {"spx_512/threads:2", 0, 512, 2},
       {"spx2_512/threads:2", 2, 512, 2},

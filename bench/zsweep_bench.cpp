@@ -31,23 +31,6 @@
 namespace vf {
 namespace {
 
-// Datasets built on first use and kept for the whole run.
-class Datasets {
- public:
-  const SceneData& get(int levels) {
-    auto it = data_.find(levels);
-    if (it == data_.end())
-      it = data_
-               .emplace(levels,
-                        bench::benchSceneData(subdivideMesh(bench::spxOrBuiltInMesh(), levels)))
-               .first;
-    return it->second;
-  }
-
- private:
-  std::map<int, SceneData> data_;
-};
-
 // The transfer function of bench/scenes/spx.json (the loader's default otherwise): opacity zero
 // at SPX's lowest scalar, where a third of its cells lie, which ZSWEEP then leaves out.
 TransferFunction sceneTransferFunction() {
@@ -56,7 +39,7 @@ TransferFunction sceneTransferFunction() {
   return *scene.transferFunction;
 }
 
-void frameBenchmark(benchmark::State& state, Datasets& datasets, int levels, int sizePx,
+void frameBenchmark(benchmark::State& state, bench::SubdividedSpx& datasets, int levels, int sizePx,
                     int threads, int tiles, IndexKind index, bool sceneTf) {
   SceneData data = datasets.get(levels);
   if (sceneTf) data.transferFunction = sceneTransferFunction();
@@ -67,20 +50,9 @@ void frameBenchmark(benchmark::State& state, Datasets& datasets, int levels, int
   RunStats setup;
   const auto renderer = makeRenderer(data, options, setup);
   const View view(frameBounds(data.bounds), sizePx, sizePx);
-  {
-    // The first frame also allocates the frame setup and the per-thread pools: not timed.
-    RunStats warmUp;
-    benchmark::DoNotOptimize(renderer->renderFrame(view, warmUp).pixels.data());
-  }
-  RunStats total;
-  int frames = 0;
-  for (auto _ : state) {
-    RunStats stats;
-    Image image = renderer->renderFrame(view, stats);
-    benchmark::DoNotOptimize(image.pixels.data());
-    total.merge(stats);
-    ++frames;
-  }
+  bench::FrameTotals timed = bench::timeFrames(state, *renderer, view, true);
+  RunStats& total = timed.total;
+  const int frames = timed.frames;
   const double n = frames > 0 ? frames : 1;
   state.counters["tets"] = static_cast<double>(data.mesh->tetCount());
   state.counters["tets_per_s"] = benchmark::Counter(
@@ -101,7 +73,7 @@ void frameBenchmark(benchmark::State& state, Datasets& datasets, int levels, int
 // The exact integrator alone, on segments like SPX's at 1024^2 (scalars over the data range,
 // scalar steps of a few hundredths, lengths a few percent of the unit distance), to tell its share
 // of a frame.
-void integratorBenchmark(benchmark::State& state, Datasets& datasets) {
+void integratorBenchmark(benchmark::State& state, bench::SubdividedSpx& datasets) {
   const SceneData& data = datasets.get(0);
   const auto integrator = makeIntegrator(data.transferFunction, IntegratorOptions{});
   const double unit = data.transferFunction.unitDistance();
@@ -130,7 +102,7 @@ void integratorBenchmark(benchmark::State& state, Datasets& datasets) {
 }  // namespace vf
 
 int main(int argc, char** argv) {
-  vf::Datasets datasets;
+  vf::bench::SubdividedSpx datasets;
   struct Point {
     const char* name;
     int levels, size, threads, tiles;
