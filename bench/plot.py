@@ -119,11 +119,33 @@ def save(fig, out_dir, name, made):
 def grid_of(plt, n, width=5.0, height=4.0):
     cols = min(3, n)
     rows = math.ceil(n / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows), squeeze=False)
+    # Constrained layout keeps panel titles, axis labels and the suptitle apart.
+    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows), squeeze=False,
+                             layout="constrained")
     flat = [a for row in axes for a in row]
     for a in flat[n:]:
         a.set_visible(False)
     return fig, flat[:n]
+
+
+def palette(plt, keys):
+    """One colour per series name, the same in every panel of a figure."""
+    keys = sorted(set(keys))
+    cmap = plt.get_cmap("tab10" if len(keys) <= 10 else "tab20")
+    return {k: cmap(i % cmap.N) for i, k in enumerate(keys)}
+
+
+def legend_beside(fig, axes):
+    """One legend for the whole figure, right of the panels, so that it covers no data."""
+    handles, labels = {}, []
+    for ax in axes:
+        for h, l in zip(*ax.get_legend_handles_labels()):
+            if l not in handles:
+                handles[l] = h
+                labels.append(l)
+    if labels:
+        fig.legend([handles[l] for l in labels], labels, loc="center left",
+                   bbox_to_anchor=(1.0, 0.5), fontsize=8, frameon=False)
 
 
 def pareto(points):
@@ -144,20 +166,25 @@ def chart_error_vs_time(plt, ok, out_dir, made, metric, name, ylabel):
     panels = {}
     for r in rows:
         panels.setdefault((r.get("scene_label", r.get("scene")), size_label(r)), []).append(r)
+    def series_key(r):
+        method = params(r).get("method")
+        # Bricks sample volumes (no integrator choice); the reference is always exact.
+        return method if method in ("bricks", "reference") else "%s \u00d7 %s" % (
+            method, params(r).get("integrator"))
+
+    colours = palette(plt, [series_key(r) for r in rows])
     fig, axes = grid_of(plt, len(panels))
     for ax, ((scene, size), rs) in zip(axes, sorted(panels.items())):
         series = {}
         for r in rs:
-            method = params(r).get("method")
-            # Bricks sample volumes (no integrator choice); the reference is always exact.
-            key = method if method in ("bricks", "reference") else "%s \u00d7 %s" % (
-                method, params(r).get("integrator"))
             err = r["accuracy"].get(metric) or 0.0
-            series.setdefault(key, []).append((frame_median(r), max(err, ERROR_FLOOR), err == 0.0))
+            series.setdefault(series_key(r), []).append(
+                (frame_median(r), max(err, ERROR_FLOOR), err == 0.0))
         for key, pts in sorted(series.items()):
             pts.sort()
             style = "s:" if key.startswith("vtk-") else "o-"  # peers dotted, square markers
-            line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], style, label=key, alpha=0.85)
+            line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], style, label=key, alpha=0.85,
+                            color=colours[key])
             exact = [p for p in pts if p[2]]
             if exact:
                 ax.plot([p[0] for p in exact], [p[1] for p in exact], "o", mfc="none", ms=11,
@@ -173,10 +200,10 @@ def chart_error_vs_time(plt, ok, out_dir, made, metric, name, ylabel):
         ax.set_yscale("log")
         ax.set_xlabel("frame time [s] (median)")
         ax.set_ylabel(ylabel)
-        ax.set_title("%s %s" % (scene, size))
+        ax.set_title("%s %s" % (scene, size), fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.suptitle("Error against time (ringed: exact, drawn at %g)" % ERROR_FLOOR, fontsize=10)
+    legend_beside(fig, axes)
+    fig.suptitle("Error against time (ringed: exact, drawn at %g)" % ERROR_FLOOR, fontsize=11)
     save(fig, out_dir, name, made)
     plt.close(fig)
     return None
@@ -195,7 +222,7 @@ def chart_scaling(plt, ok, out_dir, made):
     groups = {k: v for k, v in groups.items() if len(v) >= 2}
     if not groups:
         return "scaling: no configuration was run with two or more thread counts"
-    fig, (ax_t, ax_e) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (ax_t, ax_e) = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
     for (scene, size, p), times in sorted(groups.items()):
         p = json.loads(p)
         label = "%s %s %s/%s %s %s" % (scene, size, p.get("method"), p.get("integrator"),
@@ -219,8 +246,8 @@ def chart_scaling(plt, ok, out_dir, made):
     ax_e.set_ylabel("parallel efficiency T(1) / (p T(p))")
     for ax in (ax_t, ax_e):
         ax.grid(True, which="both", alpha=0.3)
-    ax_e.legend(fontsize=6)
-    fig.suptitle("Scaling (threads actually granted)", fontsize=10)
+    legend_beside(fig, [ax_t])
+    fig.suptitle("Scaling (threads actually granted)", fontsize=11)
     save(fig, out_dir, "scaling", made)
     plt.close(fig)
     return None
@@ -236,7 +263,7 @@ def chart_imbalance(plt, ok, out_dir, made):
     groups = {k: v for k, v in groups.items() if len(v) >= 2}
     if not groups:
         return "load imbalance: needs runs on >= 2 threads at two or more tile grids"
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    fig, ax = plt.subplots(figsize=(6.5, 4.2), layout="constrained")
     labels = {}
     for (scene, size, method, threads), pts in sorted(groups.items()):
         xs = sorted(pts)
@@ -249,7 +276,7 @@ def chart_imbalance(plt, ok, out_dir, made):
     ax.set_xlabel("tile grid")
     ax.set_ylabel("load imbalance 1 - t_avg / t_max [%]")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
+    legend_beside(fig, [ax])
     ax.set_title("Load imbalance against tiling (paper Fig. 5: < 5% at 16x16)", fontsize=10)
     save(fig, out_dir, "load_imbalance", made)
     plt.close(fig)
@@ -267,7 +294,8 @@ def chart_indexes(plt, ok, out_dir, made):
     if not series_by_scene:
         return "index comparison: needs zsweep runs with two or more indexes on one scene"
     scenes = sorted(series_by_scene)
-    fig, axes = plt.subplots(len(scenes), 3, figsize=(14, 3.6 * len(scenes)), squeeze=False)
+    fig, axes = plt.subplots(len(scenes), 3, figsize=(14, 3.6 * len(scenes)), squeeze=False,
+                             layout="constrained")
     for row, key in zip(axes, scenes):
         for s, rs in sorted(series_by_scene.get(key, {}).items()):
             rs = sorted(rs, key=tile_count)
@@ -284,7 +312,7 @@ def chart_indexes(plt, ok, out_dir, made):
             ax.set_xlabel("tiles")
             ax.set_title("%s %s: %s" % (key[0], key[1], title), fontsize=9)
             ax.grid(True, which="both", alpha=0.3)
-        row[0].legend(fontsize=7)
+    legend_beside(fig, [a for row in axes for a in row])
     save(fig, out_dir, "indexes", made)
     plt.close(fig)
     return None
@@ -298,7 +326,7 @@ def chart_scheduling(plt, records, out_dir, made):
     runs = {}
     for row in rows:
         runs.setdefault(row["run"], []).append(row)
-    fig, ax = plt.subplots(figsize=(7, 4.4))
+    fig, ax = plt.subplots(figsize=(7, 4.4), layout="constrained")
     for run, rs in sorted(runs.items()):
         ps = [r["workers"] for r in rs]
         line, = ax.plot(ps, [100 * r["efficiency_tile_order"] for r in rs], "-",
@@ -314,7 +342,7 @@ def chart_scheduling(plt, records, out_dir, made):
     ax.set_xlabel("simulated workers P")
     ax.set_ylabel("predicted efficiency of the tile phase [%]")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=6)
+    legend_beside(fig, [ax])
     ax.set_title("Dynamic tile scheduling simulated from measured tile costs\n"
                  "(solid: tiles in order, as the work queue; dotted: largest first)", fontsize=9)
     save(fig, out_dir, "scheduling", made)
