@@ -2,7 +2,7 @@
 # mpi_runtime.cpp is the one file that includes MPI; without VF_MPI, mpi_absent.cpp stands in
 # (a run under a launcher is then refused, a run without one renders on one node).
 set(VF_DISTRIBUTED_SOURCES communicator.cpp compositor.cpp data_mode.cpp image_mode.cpp
-                           kd_split.cpp mpi_launch.cpp over_fold.cpp rank_render.cpp
+                           kd_split.cpp mpi_launch.cpp rank_render.cpp
                            virtual_ranks.cpp)
 if(VF_MPI)
   list(APPEND VF_DISTRIBUTED_SOURCES mpi_runtime.cpp)
@@ -16,5 +16,3 @@ if(VF_MPI)
   target_link_libraries(vf_distributed PRIVATE MPI::MPI_CXX)
 endif()
 vf_target_defaults(vf_distributed)
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/over_fold.cpp
-                            PROPERTIES COMPILE_OPTIONS -ffp-contract=off SKIP_UNITY_BUILD_INCLUSION ON)

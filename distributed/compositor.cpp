@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <stdexcept>
 
+#include "engine/over_blend.h"
+
 namespace vf::dist {
 namespace {
 
@@ -52,7 +54,7 @@ void foldLayersOntoStrip(const std::vector<const Layer*>& layers, int widthPx, i
     const ScreenRect r = clipRows(l->rect, y0, y1);
     for (int y = r.y0; y < r.y1; ++y) {
       glm::vec4* acc = strip.data() + static_cast<std::size_t>(y - y0) * widthPx + r.x0;
-      foldUnder(&acc->x, &layerRow(*l, y)->x, r.width());
+      blendRowUnder(&acc->x, &layerRow(*l, y)->x, r.width());
     }
   }
 }
@@ -132,7 +134,7 @@ class ExactCompositor final : public Compositor {
               strip.data() + static_cast<std::size_t>(y - y0) * frame.widthPx + p.rect.x0;
           const glm::vec4* src =
               p.pixels.data() + static_cast<std::size_t>(y - p.rect.y0) * p.rect.width();
-          foldUnder(&acc->x, &src->x, p.rect.width());
+          blendRowUnder(&acc->x, &src->x, p.rect.width());
         }
       }
       if (me == 0) {

@@ -11,7 +11,7 @@
 //    strips are at different ranks at once.
 // Both give, pixel for pixel, the fold over the layers in global order that passes/bricks'
 // pipeline blending computes on one node: bit for bit (the fold is one expression compiled
-// without FMA contraction, over_fold.cpp).
+// without FMA contraction, engine/over_blend.cpp).
 #include <algorithm>
 #include <memory>
 #include <vector>
@@ -68,9 +68,5 @@ struct StripLayout {
   int y0(int strip) const { return strip * rowsPerStrip; }
   int y1(int strip) const { return std::min((strip + 1) * rowsPerStrip, heightPx); }
 };
-
-// over_fold.cpp: acc = acc over src for n premultiplied RGBA pixels (acc in front), the same
-// arithmetic as passes/bricks' pipeline stage; compiled with -ffp-contract=off.
-void foldUnder(float* acc, const float* src, int n);
 
 }  // namespace vf::dist

@@ -7,30 +7,15 @@
 #include <algorithm>
 
 #include "engine/flow_graph.h"
+#include "engine/over_blend.h"
 #include "passes/bricks/bricks_types.h"
 
 namespace vf::detail {
-namespace {
-
-// acc = acc over src for n pixels, written on floats so that the compiler keeps a pixel in one
-// vector register.
-inline void overUnder(float* __restrict acc, const float* __restrict src, int n) {
-  for (int i = 0; i < n; ++i, acc += 4, src += 4) {
-    const float t = 1.0f - acc[3];
-    acc[0] += t * src[0];
-    acc[1] += t * src[1];
-    acc[2] += t * src[2];
-    acc[3] += t * src[3];
-  }
-}
-
-}  // namespace
-
 void blendUnder(const SubImage& sub, int y0, int y1, Image& frame) {
   const int from = std::max(y0, sub.rect.y0);
   const int to = std::min({y1, frame.height, sub.rect.y1});
   for (int y = from; y < to; ++y) {
-    overUnder(&frame.at(sub.rect.x0, y).x, &sub.row(y)->x, sub.rect.width());
+    blendRowUnder(&frame.at(sub.rect.x0, y).x, &sub.row(y)->x, sub.rect.width());
   }
 }
 
