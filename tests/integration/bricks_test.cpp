@@ -236,7 +236,7 @@ TEST_P(BricksKernels, EverySampleIsTakenExactlyOnce) {
     RunStats oneStats, brickedStats;
     render(data, bricksOptions(1, 1, 1, 0.7), camera, 24, 20, &oneStats);
     render(data, bricksOptions(3, 2, 5, 0.7), camera, 24, 20, &brickedStats);
-    // Every pixel's whole lattice, counted from its definition (DESIGN.md "Volume frame"): the
+    // Every pixel's whole lattice, counted from its definition (docs/design.md "Volume frame"): the
     // samples t0 + k dt < t1 over the ray's interval [t0, t1) in the volume's box (from the first
     // to the last voxel centre) clipped to the near depth, dt the step over the ray's length per
     // unit of depth; that is ceil((t1 - t0) / dt) samples.
