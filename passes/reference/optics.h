@@ -107,8 +107,10 @@ void integrateAdaptive(const F& f, long double a, long double b, long double tol
     for (int c = 0; c < N; ++c) out[c] += kronrod[c] * half;
     return;
   }
-  integrateAdaptive<N>(f, a, centre, 0.5L * tolerance, out, depth + 1);
-  integrateAdaptive<N>(f, centre, b, 0.5L * tolerance, out, depth + 1);
+  // Never below 1e-18: long double rounding would fail every split beyond and grow a full tree.
+  const long double halfTolerance = 0.5L * tolerance > 1e-18L ? 0.5L * tolerance : 1e-18L;
+  integrateAdaptive<N>(f, a, centre, halfTolerance, out, depth + 1);
+  integrateAdaptive<N>(f, centre, b, halfTolerance, out, depth + 1);
 }
 
 }  // namespace vf::detail

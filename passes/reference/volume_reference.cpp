@@ -28,6 +28,9 @@ constexpr int kNodes = 6;
 // transmittance), halved with every split; pieces are never split below kMaxDepth levels.
 constexpr long double kPieceTolerance = 1e-12L;
 constexpr int kMaxDepth = 30;
+// The tolerance is never halved below this: long double rounding (1e-19 of values up to 1) would
+// fail every split beyond and grow a full tree of depth kMaxDepth.
+constexpr long double kToleranceFloor = 1e-16L;
 
 // Gauss-Legendre nodes and weights on [-1, 1] and the integration matrix of the interpolant:
 // integral[k][j] = the integral from -1 to node k of the Lagrange basis polynomial of node j.
@@ -199,8 +202,9 @@ class VolumeReferenceRenderer final : public Renderer {
     if (depth >= kMaxDepth || !(mid > x0 && mid < x1) || difference(whole, halves) <= tolerance) {
       return halves;
     }
-    return followedBy(adaptive(field, x0, mid, worldPerX, left, 0.5L * tolerance, depth + 1),
-                      adaptive(field, mid, x1, worldPerX, right, 0.5L * tolerance, depth + 1));
+    const long double half = std::max(0.5L * tolerance, kToleranceFloor);
+    return followedBy(adaptive(field, x0, mid, worldPerX, left, half, depth + 1),
+                      adaptive(field, mid, x1, worldPerX, right, half, depth + 1));
   }
 
   // One monotone stretch [x0, x1] of a cell's cubic without a breakpoint inside: transparent,

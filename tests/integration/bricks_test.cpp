@@ -529,7 +529,7 @@ TEST_P(BricksKernels, ConstantBoxMatchesTheClosedForm) {
       }
       EXPECT_GT(inside, 100);
     }
-    // The reference marches the same lattice 8 times finer: the closed form holds for it too.
+    // The reference integrates the continuous field: the closed form holds for it too.
     const Image reference = renderReference(data, step, camera, kSize, kSize);
     const glm::vec4 centre = reference.at(kSize / 2, kSize / 2);
     EXPECT_NEAR(centre.a, expected, 1e-7);
