@@ -175,20 +175,30 @@ class ZSweepRenderer final : public Renderer {
         view,        *index_,     *integrator_,    options_.zsweep.earlyCompositing,
         vectorSpans_};
 
-    // Face setup's steps, then the tiles: query -> sweep -> write, each tile's state in its
-    // message.
+    // Face setup's steps (each one's time as face_setup.<step>; "face_setup" is the wall time
+    // until the tiles may start), then the tiles: query -> sweep -> write, each tile's state in
+    // its message.
     FlowGraph graph;
-    const auto step = [&](void (detail::FaceSetup::*part)(),
+    Stopwatch graphWatch;
+    double faceSetupSeconds = 0;
+    const auto step = [&](const char* name, void (detail::FaceSetup::*part)(),
                           const std::vector<FlowGraph::Step>& after) {
       return graph.step(
-          "face_setup", [&faceSetup, part] { (faceSetup.*part)(); }, after);
+          std::string("face_setup.") + name, [&faceSetup, part] { (faceSetup.*part)(); }, after);
     };
-    const FlowGraph::Step depths = step(&detail::FaceSetup::vertexDepths, {});
-    const FlowGraph::Step projection = step(&detail::FaceSetup::vertexProjection, {depths});
-    const FlowGraph::Step ranks = step(&detail::FaceSetup::vertexRanks, {depths});
-    const FlowGraph::Step geometry = step(&detail::FaceSetup::faceGeometry, {projection});
-    const FlowGraph::Step keys = step(&detail::FaceSetup::faceKeys, {ranks});
-    const FlowGraph::Step nearPlane = step(&detail::FaceSetup::nearPlane, {geometry, keys});
+    const FlowGraph::Step depths = step("vertex_depths", &detail::FaceSetup::vertexDepths, {});
+    const FlowGraph::Step projection =
+        step("vertex_projection", &detail::FaceSetup::vertexProjection, {depths});
+    const FlowGraph::Step ranks = step("vertex_ranks", &detail::FaceSetup::vertexRanks, {depths});
+    const FlowGraph::Step geometry =
+        step("face_geometry", &detail::FaceSetup::faceGeometry, {projection});
+    const FlowGraph::Step keys = step("face_keys", &detail::FaceSetup::faceKeys, {ranks});
+    const FlowGraph::Step nearPlane = graph.step("face_setup.near_plane",
+                                                 [&] {
+                                                   faceSetup.nearPlane();
+                                                   faceSetupSeconds = graphWatch.seconds();
+                                                 },
+                                                 {geometry, keys});
 
     FlowGraph::SourceOptions tileOptions;
     tileOptions.after = {nearPlane};
@@ -212,7 +222,9 @@ class ZSweepRenderer final : public Renderer {
       detail::writeTile(tile.rect, *tile.pixels, image);
       buffers.release(tile.pixels);
     });
+    graphWatch = Stopwatch();
     graph.run(&stats);
+    stats.add("face_setup", faceSetupSeconds);
 
     SweepCounters total;
     counters.forEach([&](const SweepCounters& c) {
