@@ -31,6 +31,9 @@ PixelRect unite(const PixelRect& a, const PixelRect& b) {
   return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
 }
 
+// Two buffers per tree level: a node's children write to level + 1, sides 0 and 1.
+using BlendTreeScratch = std::vector<std::vector<glm::vec4>>;
+
 Patch reduce(const std::vector<const SubImage*>& subs, std::size_t lo, std::size_t hi, int y0,
              int y1, BlendTreeScratch& scratch, std::size_t level, std::size_t side) {
   if (hi - lo == 1) {
@@ -70,8 +73,6 @@ Patch reduce(const std::vector<const SubImage*>& subs, std::size_t lo, std::size
   return out;
 }
 
-}  // namespace
-
 void blendTreeStrip(const std::vector<const SubImage*>& here, int y0, int y1,
                     BlendTreeScratch& scratch, Image& frame) {
   if (here.empty()) return;
@@ -84,6 +85,8 @@ void blendTreeStrip(const std::vector<const SubImage*>& here, int y0, int y1,
                 root.rect.width(), &frame.at(root.rect.x0, y));
   }
 }
+
+}  // namespace
 
 Image blendTree(const std::vector<const SubImage*>& ordered, int widthPx, int heightPx,
                 RunStats* stats) {

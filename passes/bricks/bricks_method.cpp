@@ -30,22 +30,30 @@ Image renderBricksFrame(const BricksSetup& setup, const View& view, BlendSchedul
   const std::vector<int> order = visibilityOrder(setup.grid, view);
   stats.add("visibility_order", orderWatch.seconds());
 
+  if (schedule == BlendSchedule::Tree) {
+    // A strip's tree needs every piece of the strip, and the back bricks' pieces, cast last,
+    // reach nearly every strip: overlapping gains nothing there (bench/EXPERIMENTS.md), so the
+    // tree blends once casting is done.
+    const std::vector<SubImage> subs = castBricks(setup, view, order, true, stats, clips);
+    std::vector<const SubImage*> ordered;
+    ordered.reserve(subs.size());
+    for (const SubImage& s : subs) ordered.push_back(&s);
+    return blendTree(ordered, view.widthPx(), view.heightPx(), &stats);
+  }
+
   std::vector<SubImage> subs = allocateSubImages(setup, view, order, true, stats, clips);
   Image frame(view.widthPx(), view.heightPx());
   const int strips = (frame.height + kStripRows - 1) / kStripRows;
   // Front sub-images first, so that every strip can start blending early.
   std::vector<Piece> pieces;
-  std::vector<std::vector<const SubImage*>> stripSubs(static_cast<std::size_t>(strips));
+  std::vector<std::size_t> stripPieces(static_cast<std::size_t>(strips), 0);
   for (SubImage& sub : subs) {
     for (int strip = sub.rect.y0 / kStripRows; strip * kStripRows < sub.rect.y1; ++strip) {
-      auto& here = stripSubs[static_cast<std::size_t>(strip)];
-      pieces.push_back({&sub, strip, here.size()});
-      here.push_back(&sub);
+      pieces.push_back({&sub, strip, stripPieces[static_cast<std::size_t>(strip)]++});
     }
   }
 
   PerThread<std::int64_t> samples;
-  PerThread<BlendTreeScratch> treeScratch;
   FlowGraph graph;
   auto pending = graph.source(pieces.size(), [&](std::size_t i) { return pieces[i]; });
   // The sub-image's pixels are written here and read by blending once the lane has the piece.
@@ -62,14 +70,7 @@ Image renderBricksFrame(const BricksSetup& setup, const View& view, BlendSchedul
       [](const Piece& piece) { return piece.position; },
       [&](Piece& piece) {
         const int y0 = piece.strip * kStripRows;
-        if (schedule == BlendSchedule::Pipeline) {
-          blendUnder(*piece.sub, y0, y0 + kStripRows, frame);
-          return;
-        }
-        const auto& here = stripSubs[static_cast<std::size_t>(piece.strip)];
-        if (piece.position + 1 < here.size()) return;  // the tree waits for the whole strip
-        blendTreeStrip(here, y0, std::min(y0 + kStripRows, frame.height), treeScratch.local(),
-                       frame);
+        blendUnder(*piece.sub, y0, y0 + kStripRows, frame);
       });
   graph.run(&stats);
 

@@ -291,13 +291,6 @@ inline constexpr int kStripRows = 8;
 // the same rows of frame.
 void blendUnder(const SubImage& sub, int y0, int y1, Image& frame);
 
-// Two buffers per tree level: a node's children write to level + 1, sides 0 and 1.
-using BlendTreeScratch = std::vector<std::vector<glm::vec4>>;
-// blend_tree.cpp. The rows [y0, y1) of frame as the balanced tree of overs of `here` (the
-// sub-images meeting those rows, front to back); frame rows outside every sub-image are left.
-void blendTreeStrip(const std::vector<const SubImage*>& here, int y0, int y1,
-                    BlendTreeScratch& scratch, Image& frame);
-
 // blend_pipeline.cpp. Strips of the frame flow through one serial stage per sub-image, in the
 // given (front-to-back) order; each stage composites its sub-image under the strip.
 Image blendPipeline(const std::vector<const SubImage*>& ordered, int widthPx, int heightPx,
@@ -307,12 +300,12 @@ Image blendPipeline(const std::vector<const SubImage*>& ordered, int widthPx, in
 Image blendTree(const std::vector<const SubImage*>& ordered, int widthPx, int heightPx,
                 RunStats* stats);
 
-// bricks_method.cpp. One frame as one graph: the sub-images' rows are cast strip by strip, and
-// each strip blends a sub-image as soon as it and every sub-image in front of it in that strip are
-// cast (`schedule`: through the pipeline's stages, or as the tree once all of them are). The same
-// image, bit for bit, as castBricks followed by blendPipeline or blendTree.
-// With clips, only the pixels inside them are cast and blended (allocateSubImages), the others
-// stay transparent; with the pipeline schedule those pixels are bit for bit the whole frame's.
+// bricks_method.cpp. One frame. Pipeline: one graph in which the sub-images' rows are cast strip
+// by strip and each strip blends a sub-image as soon as it and every sub-image in front of it in
+// that strip are cast; the same image, bit for bit, as castBricks followed by blendPipeline.
+// Tree: castBricks, then blendTree. With clips, only the pixels inside them are cast and blended
+// (allocateSubImages), the others stay transparent; with the pipeline schedule those pixels are
+// bit for bit the whole frame's.
 Image renderBricksFrame(const BricksSetup& setup, const View& view, BlendSchedule schedule,
                         RunStats& stats, const std::vector<PixelRect>* clips = nullptr);
 
