@@ -18,6 +18,7 @@ option(VF_TEST_PER_EXECUTABLE "Register each test executable as a single ctest t
 
 include(cmake/Dependencies.cmake)
 include(cmake/Warnings.cmake)
+include(cmake/Python.cmake)
 
 add_subdirectory(engine)
 add_subdirectory(datasets)
@@ -30,4 +31,7 @@ if(VF_BUILD_TESTS)
 endif()
 if(VF_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(VF_PYTHON_MODULE)
+  add_subdirectory(python)
 endif()

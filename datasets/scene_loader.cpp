@@ -74,9 +74,12 @@ TransferFunction sceneTransferFunction(const Scene& scene, double lo, double hi,
 }  // namespace
 
 SceneData meshSceneData(TetMesh mesh, const Scene& scene) {
+  return meshSceneData(std::make_shared<const TetMesh>(std::move(mesh)), scene);
+}
+
+SceneData meshSceneData(std::shared_ptr<const TetMesh> shared, const Scene& scene) {
   SceneData data;
-  if (mesh.tets.empty()) throw DataError(scene.sourceName + ": the mesh has no tetrahedra");
-  auto shared = std::make_shared<const TetMesh>(std::move(mesh));
+  if (shared->tets.empty()) throw DataError(scene.sourceName + ": the mesh has no tetrahedra");
   try {
     data.scalars = &shared->field(scene.field);
   } catch (const DataError& e) {
@@ -108,8 +111,13 @@ SceneData loadSceneData(const Scene& scene) {
     throw DataError(scene.sourceName + ": the scene names neither a mesh nor a volume");
   }
   checkFileFitsBudget(scene.volumePath, maxBytes);
-  auto volume = std::make_shared<const Volume>(readVolume(scene.volumePath));
-  checkMemoryBudget(volume->bytes(), maxBytes, scene.volumePath.string() + " (voxels)");
+  return volumeSceneData(std::make_shared<const Volume>(readVolume(scene.volumePath)), scene);
+}
+
+SceneData volumeSceneData(std::shared_ptr<const Volume> volume, const Scene& scene) {
+  const std::string name = scene.volumePath.empty() ? scene.sourceName : scene.volumePath.string();
+  if (volume->voxels.empty()) throw DataError(name + ": the volume has no voxels");
+  checkMemoryBudget(volume->bytes(), scene.render.maxMemoryBytes, name + " (voxels)");
   if (!scene.field.empty() && scene.field != volume->fieldName) {
     throwAtKey(scene.sourceName, "field",
                "no field named '" + scene.field + "' (have: " + volume->fieldName + ")");

@@ -1,5 +1,7 @@
 #pragma once
 // Turns a parsed scene into the data a renderer draws.
+#include <memory>
+
 #include "engine/renderer.h"
 #include "engine/scene.h"
 
@@ -12,6 +14,9 @@ SceneData loadSceneData(const Scene& scene);
 // The same for a mesh already in memory: the scene's field, its transfer function or the
 // default over the field's range, topology and bounds; `scene.sourceName` names it in errors.
 SceneData meshSceneData(TetMesh mesh, const Scene& scene);
+// The same without copying a mesh or volume someone else holds (the Python module's objects).
+SceneData meshSceneData(std::shared_ptr<const TetMesh> mesh, const Scene& scene);
+SceneData volumeSceneData(std::shared_ptr<const Volume> volume, const Scene& scene);
 
 // The scene `volflow render` draws without a scene file: the SPX-style mesh, framed.
 Scene builtInScene();

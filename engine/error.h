@@ -18,6 +18,12 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A run stopped on request (engine/cancellation.h) before it finished.
+class Cancelled : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 // "file:line: message" (line 0 means the whole file).
 [[noreturn]] void throwAtLine(const std::string& file, long long line, const std::string& message);
 // "file: byte offset N: message".

@@ -9,6 +9,8 @@
 #include <oneapi/tbb/flow_graph.h>
 #include <oneapi/tbb/task_arena.h>
 
+#include "engine/error.h"
+
 namespace vf {
 namespace {
 
@@ -351,6 +353,8 @@ void FlowGraph::run(RunStats* stats) {
   g.graph.wait_for_all();
   tsanAcquire();
   if (g.firstError) std::rethrow_exception(g.firstError);
+  // Cancelled from outside (a CancellableRun the graph's context is bound to): work was skipped.
+  if (g.context.is_group_execution_cancelled()) throw Cancelled("cancelled");
 
   if (stats == nullptr) return;
   for (const ThreadTimes& t : g.times) {

@@ -110,7 +110,8 @@ class FlowGraph {
   // Runs the graph until every message has reached its sink and every step has run (once per
   // graph). Adds each node's summed time to stats->seconds[name] (nodes of one name add up) and
   // per-thread busy time to stats->threadBusySeconds. The first exception thrown by a body
-  // cancels the graph and is rethrown here after the graph has drained.
+  // cancels the graph and is rethrown here after the graph has drained; a graph cancelled from
+  // outside (engine/cancellation.h) throws Cancelled once drained.
   void run(RunStats* stats);
 
  private:

@@ -5,6 +5,8 @@ packages=(build-essential cmake ninja-build pkg-config clang-format clang libcla
   libtbb-dev libembree-dev libglm-dev libopenimageio-dev
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev
   libpugixml-dev zlib1g-dev libopenmpi-dev openmpi-bin python3 python3-matplotlib
+  # The Python module (python/) and its tests.
+  pybind11-dev python3-dev python3-numpy python3-pytest
   # The VTK peers of the bench and their test (bench/peers/vtk_peer.py, offscreen under xvfb-run):
   # 30 packages, about 35 s to install from a warm package cache.
   python3-vtk9 xvfb xauth)
