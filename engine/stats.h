@@ -14,7 +14,8 @@ struct RunStats {
   std::map<std::string, double> values;   // derived figures, e.g. "tets_per_second"
   std::vector<double> threadBusySeconds;  // per worker thread
   // Cost of each work item (tile or brick) in item order, summed over its stages; empty unless
-  // the method records it (FlowGraph::SourceOptions::recordItemSeconds). The bench simulates scheduling on it.
+  // the method records it (FlowGraph::SourceOptions::recordItemSeconds). The bench simulates
+  // scheduling on it.
   std::vector<double> workItemSeconds;
 
   void add(const std::string& phase, double s) { seconds[phase] += s; }
