@@ -25,6 +25,10 @@ void setMpiEnvironment() {
   setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
   setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
   setenv("OMPI_MCA_btl_vader_single_copy_mechanism", "none", 1);
+  // Open MPI does not free what its components (loaded with dlopen) allocate by MPI_Finalize, so
+  // LeakSanitizer would fail every rank of a sanitizer build; the ranks inherit this setting.
+  // Leaks of volflow's own code are caught by every other test, which does not start MPI.
+  setenv("LSAN_OPTIONS", "detect_leaks=0", 1);
 }
 
 std::string quoted(const std::filesystem::path& p) {
