@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include "datasets/generators.h"
 #include "datasets/mesh_io.h"
 #include "datasets/volume_io.h"
+#include "engine/ascii_case.h"
 #include "engine/error.h"
 #include "engine/mesh.h"
 #include "engine/mesh_quality.h"
@@ -157,6 +159,29 @@ Json volumeInfo(const Volume& v, const std::string& name, double readSeconds) {
   return j;
 }
 
+// A .pvtu's pieces: each piece's counts, and where the pieces meet (shared faces, and faces of two
+// pieces that lie on each other without sharing their points).
+Json piecesInfo(const PvtuIndex& index, std::vector<TetMesh>& pieces) {
+  Json list = Json::array();
+  for (std::size_t p = 0; p < index.pieces.size(); ++p) {
+    std::size_t ghosts = 0;
+    pieces.push_back(readPvtuPiece(index, p, &ghosts));
+    list.push_back({{"file", index.pieces[p].string()},
+                    {"vertices", pieces.back().vertexCount()},
+                    {"tets", pieces.back().tetCount()},
+                    {"ghost_cells", ghosts}});
+  }
+  const PieceSeams seams = findPieceSeams(pieces);
+  Json cracks = Json::array();
+  for (const PieceSeams::Crack& c : seams.cracks) {
+    cracks.push_back({{"pieces", Json::array({c.pieceA, c.pieceB})}, {"faces", c.faces}});
+  }
+  return {{"ghost_level", index.ghostLevel},
+          {"list", list},
+          {"shared_faces", seams.sharedFaces},
+          {"cracks", cracks}};
+}
+
 std::string number(const Json& j) {
   if (j.is_number_float()) {
     std::ostringstream out;
@@ -233,6 +258,28 @@ void printText(const Json& j) {
   } else {
     out << "memory: " << formatBytes(j["memory_bytes"]["total"].get<std::size_t>()) << "\n";
   }
+  if (j.contains("pieces")) {
+    const Json& p = j["pieces"];
+    out << "pieces: " << p["list"].size() << " (ghost level " << p["ghost_level"] << ")\n";
+    for (std::size_t i = 0; i < p["list"].size(); ++i) {
+      const Json& piece = p["list"][i];
+      out << "  piece " << i << ": " << piece["file"].get<std::string>() << ": "
+          << piece["vertices"] << " vertices, " << piece["tets"] << " tets";
+      if (piece["ghost_cells"].get<std::size_t>() > 0) {
+        out << " (" << piece["ghost_cells"] << " ghost cells left out)";
+      }
+      out << "\n";
+    }
+    out << "faces shared by pieces: " << p["shared_faces"] << "\n";
+    out << "cracks between pieces: ";
+    if (p["cracks"].empty()) out << "none";
+    for (std::size_t i = 0; i < p["cracks"].size(); ++i) {
+      const Json& c = p["cracks"][i];
+      out << (i > 0 ? "; " : "") << "pieces " << c["pieces"][0] << " and " << c["pieces"][1] << ": "
+          << c["faces"] << " faces whose points do not match";
+    }
+    out << "\n";
+  }
   out << std::fixed << std::setprecision(3) << "read seconds: " << j["read_seconds"].get<double>();
   if (mesh) out << ", build seconds: " << j["build_seconds"].get<double>();
   out << "\n";
@@ -262,11 +309,21 @@ void runInfo(const InfoOptions& o) {
       }
       j = volumeInfo(v, o.file, read.seconds());
     } else {
-      MeshReadOptions options;
-      if (!o.field.empty()) options.plot3dField = o.field;
-      options.plot3dQ = o.qFile;
-      const TetMesh mesh = readMesh(path, options);
-      j = meshInfo(mesh, o.file, read.seconds());
+      if (lowerExtension(path) == ".pvtu") {
+        const PvtuIndex index = readPvtuIndex(path);
+        std::vector<TetMesh> pieces;
+        Json pieceJson = piecesInfo(index, pieces);
+        const TetMesh mesh = joinPieces(std::move(pieces));
+        if (mesh.tets.empty()) throw DataError(o.file + ": no piece holds a cell");
+        j = meshInfo(mesh, o.file, read.seconds());
+        j["pieces"] = std::move(pieceJson);
+      } else {
+        MeshReadOptions options;
+        if (!o.field.empty()) options.plot3dField = o.field;
+        options.plot3dQ = o.qFile;
+        const TetMesh mesh = readMesh(path, options);
+        j = meshInfo(mesh, o.file, read.seconds());
+      }
     }
   }
   if (o.json) {
@@ -283,7 +340,8 @@ void addInfoCommand(CLI::App& root) {
                                   "Counts, bounds, scalar ranges, faces, orientation, mesh defects "
                                   "and memory of a mesh or volume");
   auto o = std::make_shared<InfoOptions>();
-  sub->add_option("file", o->file, "mesh (.off, .vtk, .vtu, PLOT3D *xyz.bin) or volume file");
+  sub->add_option("file", o->file,
+                  "mesh (.off, .vtk, .vtu, .pvtu, PLOT3D *xyz.bin) or volume file");
   sub->add_flag("--builtin", o->builtin, "describe the built-in SPX-style mesh");
   sub->add_flag("--json", o->json, "machine-readable output");
   sub->add_option("--field", o->field, "PLOT3D: the q variable (density, pressure, ...)");

@@ -23,17 +23,31 @@ struct MeshOptions {
   int levels = 1;
   std::string field;
   std::string qFile;
+  int pieces = 0;  // 0: not given
+  bool ghostLayer = false;
 };
 
 bool isPlot3d(const std::filesystem::path& path) {
   return lowerFileName(path).ends_with("xyz.bin");
 }
 
-// Refuses an output name no writer takes before any work is done.
-void checkOutputName(const std::string& output) {
-  const std::string ext = lowerExtension(output);
-  if (ext != ".vtu" && ext != ".off") {
-    throw UsageError(output + ": unknown output mesh format (expected .vtu or .off)");
+// Refuses an output name no writer takes, and piece options without a .pvtu output, before any
+// work is done.
+void checkOutput(const MeshOptions& o) {
+  const std::string ext = lowerExtension(o.output);
+  if (ext != ".vtu" && ext != ".off" && ext != ".pvtu") {
+    throw UsageError(o.output + ": unknown output mesh format (expected .vtu, .pvtu or .off)");
+  }
+  if (ext != ".pvtu" && (o.pieces > 0 || o.ghostLayer)) {
+    throw UsageError("--pieces and --ghost-layer need a .pvtu output, not " + o.output);
+  }
+}
+
+void writeOutput(const TetMesh& mesh, const MeshOptions& o) {
+  if (lowerExtension(o.output) == ".pvtu") {
+    writePvtuMesh(mesh, o.output, PvtuWriteOptions{std::max(o.pieces, 1), o.ghostLayer});
+  } else {
+    writeMesh(mesh, o.output);
   }
 }
 
@@ -64,31 +78,44 @@ TetMesh readInput(const MeshOptions& o) {
   return mesh;
 }
 
-void report(const TetMesh& mesh, const std::string& output, double seconds) {
-  std::cout << "wrote " << output << ": " << mesh.vertexCount() << " vertices, " << mesh.tetCount()
-            << " tets, " << mesh.fields.size() << " field(s) in " << seconds << " s\n";
+void report(const TetMesh& mesh, const MeshOptions& o, double seconds) {
+  std::cout << "wrote " << o.output << ": " << mesh.vertexCount() << " vertices, "
+            << mesh.tetCount() << " tets, " << mesh.fields.size() << " field(s)";
+  if (lowerExtension(o.output) == ".pvtu") {
+    std::cout << " in " << std::max(o.pieces, 1) << " piece(s)"
+              << (o.ghostLayer ? " with a ghost layer" : "");
+  }
+  std::cout << " in " << seconds << " s\n";
 }
 
 void runSubdivide(const MeshOptions& o) {
-  checkOutputName(o.output);
+  checkOutput(o);
   const Stopwatch watch;
   const TetMesh mesh = readInput(o);
   const TetMesh fine = subdivideMesh(mesh, o.levels);
-  writeMesh(fine, o.output);
-  report(fine, o.output, watch.seconds());
+  writeOutput(fine, o);
+  report(fine, o, watch.seconds());
 }
 
 void runConvert(const MeshOptions& o) {
-  checkOutputName(o.output);
+  checkOutput(o);
   const Stopwatch watch;
   const TetMesh mesh = readInput(o);
-  writeMesh(mesh, o.output);
-  report(mesh, o.output, watch.seconds());
+  writeOutput(mesh, o);
+  report(mesh, o, watch.seconds());
 }
 
 void addCommonOptions(CLI::App* sub, MeshOptions& o) {
-  sub->add_option("input", o.input, "input mesh (.off, .vtk, .vtu, PLOT3D *xyz.bin)")->required();
-  sub->add_option("-o,--output", o.output, "output mesh (.vtu or .off)")->required();
+  sub->add_option("input", o.input, "input mesh (.off, .vtk, .vtu, .pvtu, PLOT3D *xyz.bin)")
+      ->required();
+  sub->add_option("-o,--output", o.output,
+                  "output mesh (.vtu, .off, or .pvtu with its pieces in a folder beside it)")
+      ->required();
+  sub->add_option("--pieces", o.pieces,
+                  ".pvtu: spatial pieces of about equal tet counts (default 1)")
+      ->check(CLI::Range(1, 65536));
+  sub->add_flag("--ghost-layer", o.ghostLayer,
+                ".pvtu: each piece also holds its neighbours' tets, flagged as ghost cells");
   sub->add_option("--field", o.field,
                   "PLOT3D: the q variable (density, velocity_magnitude, pressure, energy, "
                   "momentum_x|y|z); other formats: keep only this field");
@@ -109,7 +136,8 @@ void addMeshCommand(CLI::App& root) {
   subdivide->callback([subdivideOptions] { runSubdivide(*subdivideOptions); });
 
   auto convertOptions = std::make_shared<MeshOptions>();
-  auto* convert = mesh->add_subcommand("convert", "Read any supported mesh and write .vtu or .off");
+  auto* convert =
+      mesh->add_subcommand("convert", "Read any supported mesh and write .vtu, .off or .pvtu");
   addCommonOptions(convert, *convertOptions);
   convert->callback([convertOptions] { runConvert(*convertOptions); });
 }

@@ -132,11 +132,22 @@ void checkRenderBudget(const SceneData& data, const RunStats& setupStats, const 
 }
 
 Json rankRowJson(const dist::RankStatsRow& row) {
-  return {{"load_seconds", row.loadSeconds},          {"setup_seconds", row.setupSeconds},
-          {"render_seconds", row.renderSeconds},      {"composite_seconds", row.compositeSeconds},
-          {"wait_seconds", row.waitSeconds},          {"bytes_sent", row.bytesSent},
-          {"messages_sent", row.messagesSent},        {"peak_rss_bytes", row.peakResidentBytes},
-          {"rank_volume_bytes", row.rankVolumeBytes}, {"tiles", row.tiles}};
+  return {{"load_seconds", row.loadSeconds},
+          {"setup_seconds", row.setupSeconds},
+          {"render_seconds", row.renderSeconds},
+          {"composite_seconds", row.compositeSeconds},
+          {"wait_seconds", row.waitSeconds},
+          {"bytes_sent", row.bytesSent},
+          {"messages_sent", row.messagesSent},
+          {"peak_rss_bytes", row.peakResidentBytes},
+          {"rank_volume_bytes", row.rankVolumeBytes},
+          {"tiles", row.tiles},
+          {"cells_owned", row.cellsOwned},
+          {"cells_held", row.cellsHeld},
+          {"cells_duplicated_fraction",
+           row.cellsOwned > 0 ? static_cast<double>(row.cellsHeld - row.cellsOwned) / row.cellsOwned
+                              : 0.0},
+          {"redistribution_bytes_received", row.redistributionBytesReceived}};
 }
 
 // 1 - mean / max of one figure over the ranks (0 when every rank took no time).
@@ -215,6 +226,14 @@ void runRenderOnRanks(const RenderArgs& args, const Scene& scene, const RenderOp
           {"mean_render_seconds", total / frames},
           {"rank_render_imbalance", imbalance(result.rankRows, &dist::RankStatsRow::renderSeconds)},
           {"peak_rss_bytes", peakResidentBytes()}};
+      std::int64_t owned = 0, held = 0;
+      for (const auto& r : result.rankRows) {
+        owned += r.cellsOwned;
+        held += r.cellsHeld;
+      }
+      if (owned > 0) {
+        j["summary"]["cells_duplicated_fraction"] = static_cast<double>(held - owned) / owned;
+      }
       statsFile = std::make_unique<AtomicFile>(args.stats);
       std::ofstream out(statsFile->temporaryPath(), std::ios::binary);
       out << j.dump(2) << "\n";

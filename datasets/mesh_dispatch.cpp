@@ -13,6 +13,7 @@ TetMesh readMesh(const std::filesystem::path& path, const MeshReadOptions& optio
   if (name.ends_with(".off")) return readOffMesh(path);
   if (name.ends_with(".vtk")) return readVtkLegacyMesh(path);
   if (name.ends_with(".vtu")) return readVtuMesh(path);
+  if (name.ends_with(".pvtu")) return readPvtuMesh(path);
   if (name.ends_with("xyz.bin")) {
     std::filesystem::path q = options.plot3dQ;
     if (q.empty()) {
@@ -23,14 +24,15 @@ TetMesh readMesh(const std::filesystem::path& path, const MeshReadOptions& optio
     return readPlot3dMesh(path, q, options.plot3dField);
   }
   throw DataError(path.string() +
-                  ": unknown mesh format (expected .off, .vtk, .vtu or a PLOT3D *xyz.bin)");
+                  ": unknown mesh format (expected .off, .vtk, .vtu, .pvtu or a PLOT3D *xyz.bin)");
 }
 
 void writeMesh(const TetMesh& mesh, const std::filesystem::path& path) {
   const std::string name = lowerFileName(path);
   if (name.ends_with(".vtu")) return writeVtuMesh(mesh, path);
   if (name.ends_with(".off")) return writeOffMesh(mesh, path);
-  throw UsageError(path.string() + ": unknown output mesh format (expected .vtu or .off)");
+  if (name.ends_with(".pvtu")) return writePvtuMesh(mesh, path, PvtuWriteOptions{});
+  throw UsageError(path.string() + ": unknown output mesh format (expected .vtu, .pvtu or .off)");
 }
 
 }  // namespace vf

@@ -46,8 +46,8 @@ void checkFileFitsBudget(const std::filesystem::path& path, std::size_t maxBytes
   if (!error) checkMemoryBudget(static_cast<std::size_t>(size), maxBytes, path.string());
 }
 
-// The scene's transfer function over the field's values [lo, hi]: its own nodes or the default,
-// with what its recipe sets (a colour map, opacity, unit distance) put in their place.
+}  // namespace
+
 TransferFunction sceneTransferFunction(const Scene& scene, double lo, double hi,
                                        const Bounds3& bounds) {
   const TransferFunctionRecipe& recipe = scene.transferFunctionRecipe;
@@ -70,8 +70,6 @@ TransferFunction sceneTransferFunction(const Scene& scene, double lo, double hi,
   return TransferFunction(std::move(color), std::move(opacity),
                           recipe.unitDistance.value_or(base.unitDistance()), scene.sourceName);
 }
-
-}  // namespace
 
 SceneData meshSceneData(TetMesh mesh, const Scene& scene) {
   return meshSceneData(std::make_shared<const TetMesh>(std::move(mesh)), scene);

@@ -27,6 +27,12 @@ Scene builtInScene();
 // The built-in scene's data without reading any file.
 SceneData loadBuiltInData(const Scene& scene);
 
+// The scene's transfer function over a field's value range [lo, hi] of data within `bounds`: its
+// own nodes or the default, with its recipe applied (as the loaders build it; a mesh split across
+// ranks builds it from the whole mesh's range and bounds).
+TransferFunction sceneTransferFunction(const Scene& scene, double lo, double hi,
+                                       const Bounds3& bounds);
+
 // The camera to render with: the scene's, or one that frames the data.
 Camera sceneCamera(const Scene& scene, const SceneData& data);
 

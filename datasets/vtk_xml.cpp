@@ -12,6 +12,8 @@
 #include <cstring>
 #include <limits>
 #include <optional>
+#include <span>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -56,9 +58,23 @@ pugi::xml_node namedArray(const pugi::xml_node& parent, const char* name) {
   return {};
 }
 
-// Appends one piece's cells as tets (vertex ids offset by `base`).
+// Per cell of a piece: 1 when its vtkGhostType cell data has the duplicate bit (the cell belongs
+// to another piece and is there only as its neighbour); empty without that array.
+std::vector<uint8_t> duplicateCells(const VtkXmlFile& file, const pugi::xml_node& piece,
+                                    long long cells) {
+  const pugi::xml_node node = namedArray(piece.child("CellData"), "vtkGhostType");
+  if (!node) return {};
+  const DecodedArray array = decodeDataArray(file, node, static_cast<std::size_t>(cells), 1);
+  std::vector<uint8_t> flags = toIntegers<uint8_t>(file, node, array);
+  for (uint8_t& f : flags) f = (f & detail::kVtkDuplicateCell) != 0 ? 1 : 0;
+  return flags;
+}
+
+// Appends one piece's cells as tets (vertex ids offset by `base`), leaving out the cells flagged
+// in `dropped` (empty: none).
 void readCells(const VtkXmlFile& file, const pugi::xml_node& piece, long long points,
-               long long cells, int32_t base, std::vector<Tet>& tets) {
+               long long cells, int32_t base, const std::vector<uint8_t>& dropped,
+               std::vector<Tet>& tets) {
   const pugi::xml_node cellsNode = piece.child("Cells");
   if (!cellsNode) file.failAtNode(piece, "Piece has no <Cells>");
   const pugi::xml_node typesNode = namedArray(cellsNode, "types");
@@ -111,6 +127,13 @@ void readCells(const VtkXmlFile& file, const pugi::xml_node& piece, long long po
         id += base;
       }
     }
+    if (!dropped.empty()) {
+      std::size_t kept = first;
+      for (std::size_t c = 0; c < cellCount; ++c) {
+        if (!dropped[c]) tets[kept++] = tets[first + c];
+      }
+      tets.resize(kept);
+    }
     return;
   }
   const std::vector<int32_t> types = toIntegers<int32_t>(file, typesNode, typesArray);
@@ -143,7 +166,7 @@ void readCells(const VtkXmlFile& file, const pugi::xml_node& piece, long long po
       }
       ids[i] = id + base;
     }
-    detail::appendCellTets(types[c], ids, tets);
+    if (dropped.empty() || !dropped[c]) detail::appendCellTets(types[c], ids, tets);
     start = end;
   }
 }
@@ -236,7 +259,10 @@ std::array<long long, 6> extentAttribute(const VtkXmlFile& file, const pugi::xml
 
 }  // namespace
 
-TetMesh readVtuMesh(const std::filesystem::path& path) {
+namespace detail {
+
+TetMesh readVtuFile(const std::filesystem::path& path, bool allowNoCells,
+                    std::size_t* duplicateCellsLeftOut) {
   VtkXmlFile file(path);
   parseVtkXml(file, "UnstructuredGrid");
   const pugi::xml_node grid = file.root.child("UnstructuredGrid");
@@ -278,7 +304,12 @@ TetMesh readVtuMesh(const std::filesystem::path& path) {
         values.insert(values.end(), fields[f].values.begin(), fields[f].values.end());
       }
     }
-    readCells(file, piece, points, cells, base, mesh.tets);
+    const std::vector<uint8_t> dropped = duplicateCells(file, piece, cells);
+    if (duplicateCellsLeftOut != nullptr) {
+      *duplicateCellsLeftOut +=
+          static_cast<std::size_t>(std::count(dropped.begin(), dropped.end(), 1));
+    }
+    readCells(file, piece, points, cells, base, dropped, mesh.tets);
     if (mesh.positions.empty()) {
       mesh.positions = std::move(positions);
     } else {
@@ -286,14 +317,24 @@ TetMesh readVtuMesh(const std::filesystem::path& path) {
     }
     first = false;
   }
-  if (mesh.tets.empty()) file.failAtNode(grid, "the file holds no cells");
+  if (mesh.tets.empty() && !allowNoCells) file.failAtNode(grid, "the file holds no cells");
   if (mesh.tets.size() > static_cast<std::size_t>(std::numeric_limits<int32_t>::max())) {
     file.failAtNode(grid, "more than 2147483647 tetrahedra");
   }
   return mesh;
 }
 
-void writeVtuMesh(const TetMesh& mesh, const std::filesystem::path& path) {
+}  // namespace detail
+
+TetMesh readVtuMesh(const std::filesystem::path& path) {
+  return detail::readVtuFile(path, false, nullptr);
+}
+
+void writeVtuMesh(const TetMesh& mesh, const std::filesystem::path& path,
+                  std::span<const uint8_t> ghostTypes) {
+  if (!ghostTypes.empty() && ghostTypes.size() != mesh.tets.size()) {
+    throw std::logic_error("writeVtuMesh: one ghost type per tet");
+  }
   for (const ScalarField& field : mesh.fields) {
     if (field.values.size() != mesh.positions.size()) {
       throw DataError(path.string() + ": field '" + field.name + "' has " +
@@ -313,6 +354,7 @@ void writeVtuMesh(const TetMesh& mesh, const std::filesystem::path& path) {
   // byte count followed by the bytes.
   std::vector<std::size_t> blockSizes;
   for (std::size_t f = 0; f < mesh.fields.size(); ++f) blockSizes.push_back(points * sizeof(float));
+  if (!ghostTypes.empty()) blockSizes.push_back(cells);
   blockSizes.push_back(points * 3 * sizeof(float));
   blockSizes.push_back(cells * 4 * sizeof(int32_t));
   blockSizes.push_back(cells * offsetBytes);
@@ -341,6 +383,12 @@ void writeVtuMesh(const TetMesh& mesh, const std::filesystem::path& path) {
            "\" format=\"appended\" offset=\"" + std::to_string(blockOffsets[block++]) + "\"/>\n";
   }
   xml += "      </PointData>\n";
+  if (!ghostTypes.empty()) {
+    xml += "      <CellData>\n";
+    xml += "        <DataArray type=\"UInt8\" Name=\"vtkGhostType\" format=\"appended\" offset=\"" +
+           std::to_string(blockOffsets[block++]) + "\"/>\n";
+    xml += "      </CellData>\n";
+  }
   xml += "      <Points>\n";
   xml +=
       "        <DataArray type=\"Float32\" Name=\"Points\" NumberOfComponents=\"3\" "
@@ -373,6 +421,10 @@ void writeVtuMesh(const TetMesh& mesh, const std::filesystem::path& path) {
   for (const ScalarField& field : mesh.fields) {
     writeHeader();
     writeAll(stream, field.values.data(), field.values.size() * sizeof(float), ok);
+  }
+  if (!ghostTypes.empty()) {
+    writeHeader();
+    writeAll(stream, ghostTypes.data(), ghostTypes.size(), ok);
   }
   writeHeader();
   // glm::vec3 is three packed floats.

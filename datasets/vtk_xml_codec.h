@@ -18,6 +18,7 @@
 #include "datasets/reader_support.h"
 #include "datasets/volume_decode.h"
 #include "engine/error.h"
+#include "engine/mesh.h"
 
 namespace vf::detail {
 
@@ -82,6 +83,15 @@ DecodedArray decodeDataArray(const VtkXmlFile& file, const pugi::xml_node& node,
                              int requiredComponents);
 
 std::vector<float> toFloats(const DecodedArray& array);
+
+// The vtkGhostType bit of a cell that another piece owns (vtkDataSetAttributes::DUPLICATECELL).
+inline constexpr unsigned kVtkDuplicateCell = 1;
+
+// The .vtu reader behind readVtuMesh, for the pieces of a .pvtu too: cells whose vtkGhostType has
+// the duplicate bit are left out (counted into *duplicateCellsLeftOut when given); allowNoCells
+// accepts a file that holds no cells (a piece may be empty).
+TetMesh readVtuFile(const std::filesystem::path& path, bool allowNoCells,
+                    std::size_t* duplicateCellsLeftOut);
 
 // Values [begin, begin + count) of an integer array (or of ascii values that are integers).
 template <typename Out>

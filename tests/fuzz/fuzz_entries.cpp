@@ -75,6 +75,12 @@ void vtkXml(const std::uint8_t* d, std::size_t n) {
   }
 }
 
+void pvtu(const std::uint8_t* d, std::size_t n) {
+  const auto [index, piece] = split(d, n);
+  putText("in_0.vtu", piece);
+  readPvtuMesh(putText("in.pvtu", index));
+}
+
 void plot3d(const std::uint8_t* d, std::size_t n) {
   const auto [xyz, q] = split(d, n);
   readPlot3dMesh(putText("inxyz.bin", xyz), putText("inq.bin", q), "density");
@@ -114,9 +120,11 @@ void scene(const std::uint8_t* d, std::size_t n) {
 
 const std::vector<Family>& families() {
   static const std::vector<Family> all = {
-      {"off", off},     {"vtk_legacy", vtkLegacy}, {"vtk_xml", vtkXml}, {"plot3d", plot3d},
-      {"nrrd", nrrd},   {"metaimage", metaImage},  {"slc", slc},        {"raw_volume", rawVolume},
-      {"scene", scene},
+      {"off", off},        {"vtk_legacy", vtkLegacy},
+      {"vtk_xml", vtkXml}, {"plot3d", plot3d},
+      {"nrrd", nrrd},      {"metaimage", metaImage},
+      {"slc", slc},        {"raw_volume", rawVolume},
+      {"scene", scene},    {"pvtu", pvtu},
   };
   return all;
 }
