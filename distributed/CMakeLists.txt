@@ -2,6 +2,7 @@
 # mpi_runtime.cpp is the one file that includes MPI; without VF_MPI, mpi_absent.cpp stands in
 # (a run under a launcher is then refused, a run without one renders on one node).
 set(VF_DISTRIBUTED_SOURCES communicator.cpp compositor.cpp data_mode.cpp image_mode.cpp
+                           mesh_data_mode.cpp mesh_partition.cpp
                            kd_split.cpp mpi_launch.cpp rank_render.cpp
                            virtual_ranks.cpp)
 if(VF_MPI)

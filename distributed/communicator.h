@@ -59,6 +59,7 @@ enum Tag : int {
   kTagPipeline = 4,  // sepia: strips travelling through the ranks
   kTagData = 5,      // data mode: a rank's box of voxels
   kTagTiles = 6,     // image mode: rendered tiles to rank 0
+  kTagCells = 20,    // mesh data mode: cells sent to the ranks whose boxes they meet
 };
 
 // Appends plain values and arrays to a message.

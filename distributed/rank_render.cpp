@@ -51,9 +51,12 @@ void checkDistributable(const Scene& scene, bool builtInScene, const RenderOptio
   }
   if (options.distribute == DistributeMode::Data) {
     if (builtInScene || !scene.meshPath.empty()) {
-      throw UsageError(
-          "--distribute data splits volumes into boxes of bricks; tetrahedral meshes are "
-          "distributed with --distribute image");
+      if (options.method != MethodKind::ZSweep) {
+        throw UsageError(std::string("--distribute data renders tetrahedral meshes with --method "
+                                     "zsweep, not ") +
+                         toString(options.method));
+      }
+      return;
     }
     if (options.method != MethodKind::Bricks) {
       throw UsageError(std::string("--distribute data renders with --method bricks, not ") +
@@ -77,10 +80,17 @@ void renderOnRanks(const RankRequest& request,
     SceneData data;
     std::shared_ptr<const Renderer> renderer;
     std::unique_ptr<RankRenderer> share;
+    const bool meshData = options.distribute == DistributeMode::Data &&
+                          (request.builtInScene || !request.scene.meshPath.empty());
+    TetMesh meshShare;
 
     const Stopwatch loadWatch;
     runPhase(comm, "load", [&] {
       checkDistributable(request.scene, request.builtInScene, options);
+      if (meshData) {
+        meshShare = loadMeshShare(comm, request.scene, request.builtInScene, options);
+        return;
+      }
       if (options.distribute == DistributeMode::Data) {
         checkOptionsRead(options, DataKind::Volume);  // makeRenderer checks in image mode
         if (me != 0) return;                          // rank 0 reads
@@ -91,7 +101,16 @@ void renderOnRanks(const RankRequest& request,
     result.setupStats.add("load", row.loadSeconds);
 
     const Stopwatch setupWatch;
-    if (options.distribute == DistributeMode::Data) {
+    if (meshData) {
+      MeshDataModeSetup setup =
+          setUpMeshDataMode(comm, std::move(meshShare), request.scene, options, result.setupStats);
+      data = std::move(setup.shared);
+      result.tets = setup.totalCells;
+      row.cellsOwned = setup.cellsOwned;
+      row.cellsHeld = setup.cellsHeld;
+      row.redistributionBytesReceived = setup.bytesReceived;
+      share = std::move(setup.renderer);
+    } else if (options.distribute == DistributeMode::Data) {
       DataModeSetup setup =
           setUpDataMode(comm, me == 0 ? &data : nullptr, options, result.setupStats);
       if (data.volume) result.voxels = static_cast<std::int64_t>(data.volume->voxels.size());

@@ -26,6 +26,11 @@ struct RankStatsRow {
   std::int64_t peakResidentBytes = 0;
   std::int64_t rankVolumeBytes = 0;  // data mode: the voxels of its box (with the halo)
   std::int64_t tiles = 0;            // image mode: tiles rendered, summed over the frames
+  // Mesh data mode: the cells whose centroid lies in its box, the cells it holds (with the
+  // duplicated ones that cross into the box), and the bytes of cells other ranks sent it.
+  std::int64_t cellsOwned = 0;
+  std::int64_t cellsHeld = 0;
+  std::int64_t redistributionBytesReceived = 0;
 };
 
 struct RankRequest {
@@ -57,8 +62,8 @@ void renderOnRanks(const RankRequest& request,
                    const std::function<void(const RankResult&)>& writeOnRoot);
 
 // The request's refusals that do not need ranks (also checked without a launcher, so that the
-// single-node run refuses what the distributed one would): data mode renders volumes only, with
-// method bricks; neither mode takes the tree blend.
+// single-node run refuses what the distributed one would): data mode renders volumes with method
+// bricks and meshes with method zsweep; neither mode takes the tree blend.
 void checkDistributable(const Scene& scene, bool builtInScene, const RenderOptions& options);
 
 }  // namespace vf::dist

@@ -5,14 +5,18 @@
 //  - image mode: every rank holds the whole scene and renders a share of the frame's tiles,
 //    dealt by predicted cost (image_mode.cpp);
 //  - data mode (volumes): every rank holds a box of whole bricks of a k-d split; the sub-images
-//    are composited in visibility order (data_mode.cpp).
+//    are composited in visibility order (data_mode.cpp);
+//  - data mode (meshes): every rank holds the cells that meet its box of a k-d split over the
+//    cells' centroids and renders them clipped to the box (mesh_data_mode.cpp).
 #include <cstdint>
 #include <memory>
 
 #include "distributed/communicator.h"
 #include "engine/image.h"
+#include "engine/mesh.h"
 #include "engine/render_options.h"
 #include "engine/renderer.h"
+#include "engine/scene.h"
 #include "engine/stats.h"
 
 namespace vf::dist {
@@ -45,5 +49,26 @@ struct DataModeSetup {
 };
 DataModeSetup setUpDataMode(Communicator& comm, const SceneData* rootData,
                             const RenderOptions& options, RunStats& setupStats);
+
+// Data mode for meshes, loading: this rank's share of the cells, with only the scene's field:
+// the pieces of a .pvtu dealt to it (pieces [K r / N, K (r + 1) / N)), or for a single file (or
+// the built-in mesh) the whole mesh on rank 0 and nothing on the others. Checks that the options
+// are the mesh method's, and --max-memory against the files it reads.
+TetMesh loadMeshShare(const Communicator& comm, const Scene& scene, bool builtInScene,
+                      const RenderOptions& options);
+
+// Data mode for meshes, collective: splits space by the shares' centroids, sends every cell to
+// the ranks whose boxes its bounds meet, and builds each rank's clipped renderer. Checks its
+// phases on every rank ("distribute", "setup"); --max-memory applies to each rank's cells.
+struct MeshDataModeSetup {
+  std::unique_ptr<RankRenderer> renderer;
+  SceneData shared;                // the whole mesh's bounds and transfer function only
+  std::int64_t cellsOwned = 0;     // cells whose centroid lies in this rank's box
+  std::int64_t cellsHeld = 0;      // with the duplicated cells that cross into the box
+  std::int64_t bytesReceived = 0;  // cells from other ranks
+  std::int64_t totalCells = 0;     // the whole mesh
+};
+MeshDataModeSetup setUpMeshDataMode(Communicator& comm, TetMesh share, const Scene& scene,
+                                    const RenderOptions& options, RunStats& setupStats);
 
 }  // namespace vf::dist

@@ -56,15 +56,50 @@ inline int32_t cellBeyond(const std::array<int32_t, 2>& cells, int32_t cell) {
   return cells[0] == cell ? cells[1] : cells[0];
 }
 
+// The segment of a cell between depths d0 and d1 (scalars s0, s1) as the integrator's request;
+// false when it adds no length. The whole ray:
+struct WholeRay {
+  [[gnu::always_inline]] bool operator()(int32_t, float d0, float s0, float d1, float s1,
+                                         double lengthPerDepth, SegmentRequest& out) const {
+    const double length = (static_cast<double>(d1) - static_cast<double>(d0)) * lengthPerDepth;
+    out = SegmentRequest{s0, s1, length};
+    return length > 0.0;
+  }
+};
+
+// Only the stretch of each pixel's ray inside a box, [near[pixel], far[pixel]) in depth (a part of
+// a mesh split across ranks, zsweep_part.h): a segment wholly inside is the whole ray's, one that
+// crosses the box's faces is cut there, its scalars interpolated linearly in depth (as along the
+// segment), so that the stretches of neighbouring boxes sum to the segment.
+struct ClippedRay {
+  const double* near;
+  const double* far;
+  [[gnu::always_inline]] bool operator()(int32_t pixel, float d0, float s0, float d1, float s1,
+                                         double lengthPerDepth, SegmentRequest& out) const {
+    const double lo = near[pixel], hi = far[pixel];
+    const double front = d0, back = d1;
+    if (front >= lo && back <= hi) return WholeRay{}(pixel, d0, s0, d1, s1, lengthPerDepth, out);
+    const double a = front > lo ? front : lo;
+    const double b = back < hi ? back : hi;
+    if (!(b > a)) return false;
+    const double span = back - front;
+    const double change = static_cast<double>(s1) - static_cast<double>(s0);
+    out = SegmentRequest{s0 + change * ((a - front) / span), s0 + change * ((b - front) / span),
+                         (b - a) * lengthPerDepth};
+    return out.lengthWorld > 0.0;
+  }
+};
+
 // Walks the pixel's ray through every entry that is final below finalZ: always the first
 // pending entry (in (depth, face) order) that continues the walk; out holds the tile's colours so
-// far, and nearSide(pixel, item) is nearSideCell for a walk that is stuck at the end. The walk
+// far, nearSide(pixel, item) is nearSideCell for a walk that is stuck at the end, and segment
+// (WholeRay or ClippedRay) turns a cell's stretch into a request. The walk
 // state lives in locals and consumed leading inline entries are only counted (head), so the list is
 // compacted and refilled from its overflow once per call rather than once per entry.
-template <class NearSide>
+template <class NearSide, class Segment>
 [[gnu::always_inline]] inline void walkPixel(SweepScratch& s, std::span<const glm::vec4> out,
-                                             int32_t pixel, float finalZ,
-                                             const NearSide& nearSide) {
+                                             int32_t pixel, float finalZ, const NearSide& nearSide,
+                                             const Segment& segment) {
   PixelList& list = s.pixels[pixel];
   // Nothing pending (most pixels in the final pass): the walk would change nothing.
   if (list.count == 0 && list.overflowHead < 0) return;
@@ -82,19 +117,18 @@ template <class NearSide>
   int32_t* requestPixels = s.requestPixels.data();
   auto consume = [&](const PixelEntry& e, int32_t nextCell) {
     ++consumed;
-    if (cell >= 0) {
-      const double length =
-          (static_cast<double>(e.depth) - static_cast<double>(lastDepth)) * lengthPerDepth;
-      if (length > 0.0 && !opaque) {
-        if (requested == s.requests.size()) [[unlikely]] {
-          growRequests(s);
-          requests = s.requests.data();
-          requestPixels = s.requestPixels.data();
-        }
-        requests[requested] = SegmentRequest{lastScalar, e.scalar, length};
-        requestPixels[requested] = pixel;
-        ++requested;
+    SegmentRequest request;
+    if (cell >= 0 &&
+        segment(pixel, lastDepth, lastScalar, e.depth, e.scalar, lengthPerDepth, request) &&
+        !opaque) {
+      if (requested == s.requests.size()) [[unlikely]] {
+        growRequests(s);
+        requests = s.requests.data();
+        requestPixels = s.requestPixels.data();
       }
+      requests[requested] = request;
+      requestPixels[requested] = pixel;
+      ++requested;
     }
     // Inside the mesh the ray's depth never goes back: an entry that sorts behind the last
     // one only by an ill-conditioned depth (rounding at shared edges, or a face whose plane

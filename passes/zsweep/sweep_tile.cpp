@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <limits>
 #include <span>
+#include <utility>
 
 #include "engine/stats.h"
 #include "passes/zsweep/pixel_lists.h"
@@ -139,6 +140,40 @@ class TileSweep {
     s_.freeHead = -1;
     s_.live = 0;
     ctx_.view.lengthsPerDepth(tile_.x0, tile_.y0, tile_.width(), tile_.height(), s_.lengthPerDepth);
+    if (ctx_.clipBox != nullptr) clipRays(*ctx_.clipBox);
+  }
+
+  // Each pixel's ray inside the box: the depths [near, far) (t along a ray is its view depth).
+  // Neighbouring boxes divide at the same plane values, so they get the same depth there.
+  void clipRays(const PartBox& box) {
+    const std::size_t n = tile_.pixels();
+    s_.clipNear.resize(n);
+    s_.clipFar.resize(n);
+    const int w = tile_.width();
+    for (std::size_t p = 0; p < n; ++p) {
+      const Ray ray = ctx_.view.pixelRay(tile_.x0 + static_cast<int>(p) % w,
+                                         tile_.y0 + static_cast<int>(p) / w);
+      constexpr double kUnbounded = std::numeric_limits<double>::infinity();
+      double lo = -kUnbounded, hi = kUnbounded;
+      for (int a = 0; a < 3; ++a) {
+        if (box.lo[a] == -kUnbounded && box.hi[a] == kUnbounded) continue;
+        const double o = ray.origin[a], d = ray.direction[a];
+        if (d == 0.0) {
+          // Parallel to the axis's planes: inside for every depth or for none (half-open).
+          if (!(o >= box.lo[a] && o < box.hi[a])) {
+            lo = kUnbounded;
+            hi = -kUnbounded;
+          }
+          continue;
+        }
+        double t0 = (box.lo[a] - o) / d, t1 = (box.hi[a] - o) / d;
+        if (d < 0.0) std::swap(t0, t1);
+        lo = std::max(lo, t0);
+        hi = std::min(hi, t1);
+      }
+      s_.clipNear[p] = lo;
+      s_.clipFar[p] = hi;
+    }
   }
 
   // Projects face `face`, item `item` of the sweep order, into the pixel lists.
@@ -156,9 +191,15 @@ class TileSweep {
 
   // Walks the pixel's ray through its entries final below finalZ.
   [[gnu::always_inline]] void walk(int32_t pixel, float finalZ) {
-    walkPixel(s_, out_, pixel, finalZ, [this](int32_t stuckPixel, int32_t item) {
+    const auto nearSide = [this](int32_t stuckPixel, int32_t item) {
       return nearSideCell(ctx_, tile_, order_, s_, stuckPixel, item);
-    });
+    };
+    if (ctx_.clipBox == nullptr) {
+      walkPixel(s_, out_, pixel, finalZ, nearSide, WholeRay{});
+    } else {
+      walkPixel(s_, out_, pixel, finalZ, nearSide,
+                ClippedRay{s_.clipNear.data(), s_.clipFar.data()});
+    }
   }
 
   // Entries only accumulate between flushes, so the peak is seen on entering one.

@@ -22,9 +22,9 @@ namespace vf::detail {
 
 WalkCells makeWalkCells(const TetMesh& mesh, const MeshTopology& topology,
                         const std::vector<float>& scalars, const Integrator& integrator,
-                        double maxError, std::vector<std::array<int32_t, 2>>& faceCells,
+                        double maxError, const Bounds3& bounds,
+                        std::vector<std::array<int32_t, 2>>& faceCells,
                         std::vector<uint8_t>& leftOut) {
-  const Bounds3 bounds = meshBounds(mesh);
   const double diagonal = glm::length(bounds.hi - bounds.lo);
   const double maxBound = diagonal > 0.0 && std::isfinite(diagonal) && maxError > 0.0
                               ? maxError / (2.0 * diagonal)

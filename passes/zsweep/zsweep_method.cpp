@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <memory>
 #include <mutex>
+#include <optional>
 
 #include "engine/error.h"
 #include "engine/flow_graph.h"
@@ -12,6 +13,7 @@
 #include "engine/spatial_index.h"
 #include "engine/threads.h"
 #include "passes/methods.h"
+#include "passes/zsweep/zsweep_part.h"
 #include "passes/zsweep/zsweep_types.h"
 
 namespace vf {
@@ -89,8 +91,10 @@ struct SweptTile {
 
 class ZSweepRenderer final : public Renderer {
  public:
-  ZSweepRenderer(const SceneData& data, const RenderOptions& options, RunStats& setupStats)
+  ZSweepRenderer(const SceneData& data, const RenderOptions& options, const MeshPart* part,
+                 RunStats& setupStats)
       : data_(data), options_(options) {
+    if (part != nullptr) clipBox_ = part->box;
     if (!data_.mesh) throw UsageError("method 'zsweep' renders tetrahedral meshes");
     if (!data_.topology) {
       const Stopwatch watch;
@@ -117,9 +121,10 @@ class ZSweepRenderer final : public Renderer {
                    __builtin_cpu_supports("fma");
     const Stopwatch walkWatch;
     if (options_.zsweep.skipTransparentCells) {
-      walk_ =
-          detail::makeWalkCells(*data_.mesh, *data_.topology, data_.scalars->values, *integrator_,
-                                options_.zsweep.transparentError, walkFaceCells_, walkLeftOut_);
+      walk_ = detail::makeWalkCells(*data_.mesh, *data_.topology, data_.scalars->values,
+                                    *integrator_, options_.zsweep.transparentError,
+                                    part != nullptr ? part->wholeBounds : meshBounds(*data_.mesh),
+                                    walkFaceCells_, walkLeftOut_);
     } else {
       walk_ = detail::WalkCells{data_.topology->faceCells, {}};
     }
@@ -170,10 +175,16 @@ class ZSweepRenderer final : public Renderer {
     resizeLarge(image.pixels, static_cast<std::size_t>(image.width) * image.height);
     if (!wholeFrame) std::fill(image.pixels.begin(), image.pixels.end(), glm::vec4(0.0f));
 
-    const detail::TileContext context{
-        setup,       *data_.mesh, *data_.topology, walk_,
-        view,        *index_,     *integrator_,    options_.zsweep.earlyCompositing,
-        vectorSpans_};
+    const detail::TileContext context{setup,
+                                      *data_.mesh,
+                                      *data_.topology,
+                                      walk_,
+                                      view,
+                                      *index_,
+                                      *integrator_,
+                                      options_.zsweep.earlyCompositing,
+                                      vectorSpans_,
+                                      clipBox_ ? &*clipBox_ : nullptr};
 
     // Face setup's steps (each one's time as face_setup.<step>; "face_setup" is the wall time
     // until the tiles may start), then the tiles: query -> sweep -> write, each tile's state in
@@ -308,6 +319,7 @@ class ZSweepRenderer final : public Renderer {
   std::vector<uint8_t> walkLeftOut_;
   detail::WalkCells walk_;
   bool vectorSpans_ = false;
+  std::optional<PartBox> clipBox_;  // a part's box (data mode), or every ray whole
   // Pixel-list pools and per-tile buffers, per worker thread, reused across tiles and frames.
   mutable PerThread<SweepScratch> scratch_;
   mutable std::mutex spareMutex_;
@@ -318,7 +330,13 @@ class ZSweepRenderer final : public Renderer {
 
 std::unique_ptr<Renderer> makeZSweepRenderer(const SceneData& data, const RenderOptions& options,
                                              RunStats& setupStats) {
-  return std::make_unique<ZSweepRenderer>(data, options, setupStats);
+  return std::make_unique<ZSweepRenderer>(data, options, nullptr, setupStats);
+}
+
+std::unique_ptr<Renderer> makeZSweepPartRenderer(const SceneData& data,
+                                                 const RenderOptions& options, const MeshPart& part,
+                                                 RunStats& setupStats) {
+  return std::make_unique<ZSweepRenderer>(data, options, &part, setupStats);
 }
 
 }  // namespace vf

@@ -17,6 +17,7 @@
 #include "engine/integrator.h"
 #include "engine/mesh.h"
 #include "engine/spatial_index.h"
+#include "passes/zsweep/zsweep_part.h"
 
 namespace vf::detail {
 
@@ -111,10 +112,11 @@ struct WalkCells {
 
 // Builds the walk's cells into `faceCells` (left empty, and the topology's used, when no cell is
 // left out) and `leftOut`; returns the walk over whichever applies. maxError is the most any
-// pixel channel may move.
+// pixel channel may move along a ray through `bounds` (the mesh's, or the whole mesh's for a part).
 WalkCells makeWalkCells(const TetMesh& mesh, const MeshTopology& topology,
                         const std::vector<float>& scalars, const Integrator& integrator,
-                        double maxError, std::vector<std::array<int32_t, 2>>& faceCells,
+                        double maxError, const Bounds3& bounds,
+                        std::vector<std::array<int32_t, 2>>& faceCells,
                         std::vector<uint8_t>& leftOut);
 
 struct FaceSetupInput {
@@ -234,6 +236,8 @@ struct SweepScratch {
   std::vector<int32_t> requestPixels;
   std::vector<glm::vec4> requestColors;
   std::size_t requestCount = 0;
+  // Per tile pixel, with a clip box: the depths [near, far) of its ray inside the box.
+  std::vector<double> clipNear, clipFar;
 };
 
 // Frame-wide context of the tile passes.
@@ -246,7 +250,8 @@ struct TileContext {
   const SpatialIndex& index;
   const Integrator& integrator;
   bool earlyCompositing;
-  bool vectorSpans;  // rows' spans four at a time (AVX2); the same spans as the scalar loop
+  bool vectorSpans;        // rows' spans four at a time (AVX2); the same spans as the scalar loop
+  const PartBox* clipBox;  // null: every ray whole; else each ray only inside the box
 };
 
 // Tile shaft query: the tile's faces in sweep order (by the key of their nearest vertex).

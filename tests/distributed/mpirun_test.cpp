@@ -1,7 +1,8 @@
 // `mpirun -np N volflow render --distribute ...` at 1 to 4 ranks (oversubscribed on this
 // machine's cores): bit for bit the single-node image in image mode (zsweep, bricks) and data
 // mode (exact, sepia; against `--blend pipeline`), idle ranks, a failing rank, a mismatched
-// request. Every mpirun runs under `timeout`, so that a hang fails the test instead of blocking.
+// request. Data mode for meshes: mesh_mpirun_test.cpp. Every mpirun runs under `timeout`, so that a
+// hang fails the test instead of blocking.
 #include <sys/wait.h>
 #include <array>
 #include <cstdio>
@@ -211,14 +212,6 @@ TEST(Mpirun, RanksWithDifferentRequestsAreRefused) {
   EXPECT_EQ(occurrences(r.output, "rank 1 of 2 runs a different scene or different options"), 1)
       << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "o.exr"));
-}
-
-TEST(Mpirun, DataModeRefusesMeshesOnEveryRank) {
-  const auto dir = test::scratchDir("mpirun_mesh");
-  const auto r = mpirun(2, "render --size 16x16 --distribute data -o " + quoted(dir / "o.png"));
-  EXPECT_EQ(r.exitCode, 2) << r.output;
-  EXPECT_EQ(occurrences(r.output, "tetrahedral meshes are distributed with --distribute image"), 1)
-      << r.output;
 }
 
 }  // namespace
