@@ -1,52 +1,98 @@
 #include "engine/image_io.h"
 
+#include <dlfcn.h>
+
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <limits>
+#include <system_error>
 #include <vector>
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
 #include <glm/common.hpp>
-#include <glm/vec3.hpp>
 
 #include "engine/ascii_case.h"
 #include "engine/atomic_file.h"
 #include "engine/error.h"
+#include "engine/image_io_module.h"
 
 namespace vf {
 namespace {
+
+namespace module = image_io_module;
 
 [[noreturn]] void fail(const std::filesystem::path& path, const std::string& what,
                        const std::string& detail) {
   throw DataError(path.string() + ": " + what + (detail.empty() ? "" : ": " + detail));
 }
 
-uint8_t quantize(float v) {
-  const float clamped = std::clamp(std::isfinite(v) ? v : 0.0f, 0.0f, 1.0f);
-  return static_cast<uint8_t>(std::lround(clamped * 255.0f));
-}
-
-// 8-bit straight-alpha RGBA, as PNG defines it (see image_io.h).
-std::vector<uint8_t> toStraight8(const Image& image) {
-  std::vector<uint8_t> out(image.pixels.size() * 4);
-  for (std::size_t i = 0; i < image.pixels.size(); ++i) {
-    const glm::vec4& p = image.pixels[i];
-    const float scale = p.a > 0.0f ? 1.0f / p.a : 0.0f;
-    out[4 * i + 0] = quantize(p.r * scale);
-    out[4 * i + 1] = quantize(p.g * scale);
-    out[4 * i + 2] = quantize(p.b * scale);
-    out[4 * i + 3] = quantize(p.a);
+// Where the module may be: beside the program or the shared object this code is linked into (the
+// Python extension), or in ../lib/volflow from there (the build tree keeps it in
+// build/<preset>/lib/volflow for every executable of the build; `cmake --install` puts it in
+// <prefix>/lib/volflow).
+std::vector<std::filesystem::path> moduleCandidates() {
+  std::vector<std::filesystem::path> folders;
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) folders.push_back(exe.parent_path());
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&moduleCandidates), &info) != 0 && info.dli_fname &&
+      info.dli_fname[0] != '\0') {
+    const std::filesystem::path object =
+        std::filesystem::weakly_canonical(std::filesystem::absolute(info.dli_fname, ec), ec);
+    if (!ec && std::find(folders.begin(), folders.end(), object.parent_path()) == folders.end()) {
+      folders.push_back(object.parent_path());
+    }
   }
-  return out;
+  std::vector<std::filesystem::path> candidates;
+  for (const auto& folder : folders) {
+    candidates.push_back(folder / module::kFileName);
+    candidates.push_back(
+        (folder / ".." / "lib" / "volflow" / module::kFileName).lexically_normal());
+  }
+  return candidates;
 }
 
-OIIO::ImageBuf wrap(const Image& image) {
-  const OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::FLOAT);
-  // ImageBuf only reads through this pointer here (every use below is const).
-  return OIIO::ImageBuf(spec, const_cast<glm::vec4*>(image.pixels.data()));
+struct LoadedModule {
+  const module::Entries* entries = nullptr;
+  std::string error;  // why there is no module, when entries is null
+};
+
+LoadedModule loadModule() {
+  std::string tried;
+  for (const auto& candidate : moduleCandidates()) {
+    std::error_code ec;
+    if (!std::filesystem::exists(candidate, ec)) {
+      tried += (tried.empty() ? "" : ", ") + candidate.string();
+      continue;
+    }
+    // RTLD_LOCAL: OpenImageIO's symbols stay out of the program's namespace. The handle is kept
+    // for the life of the process.
+    void* handle = dlopen(candidate.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
+      const char* why = dlerror();
+      return {nullptr, candidate.string() +
+                           ": cannot load the image I/O module: " + (why ? why : "unknown error")};
+    }
+    using EntryFunction = const module::Entries* (*)();
+    const auto entry = reinterpret_cast<EntryFunction>(dlsym(handle, module::kEntrySymbol));
+    const module::Entries* entries = entry ? entry() : nullptr;
+    if (!entries || entries->abiVersion != module::kAbiVersion) {
+      return {nullptr,
+              candidate.string() + ": not the image I/O module of this build (rebuild volflow)"};
+    }
+    return {entries, ""};
+  }
+  return {nullptr, std::string("image I/O module ") + module::kFileName +
+                       " not found (looked for " + tried +
+                       "): it is built and installed with volflow"};
+}
+
+// The module, loaded once per process on first use (a process-wide resource by nature, as the
+// dynamic loader's state is); throws DataError with the reason when it cannot be loaded.
+const module::Entries& imageIo() {
+  static const LoadedModule loaded = loadModule();
+  if (!loaded.entries) throw DataError(loaded.error);
+  return *loaded.entries;
 }
 
 void requireSameSize(const Image& a, const Image& b, const std::string& nameA,
@@ -81,23 +127,10 @@ void writeImageFile(const Image& image, const std::filesystem::path& path) {
       image.pixels.size() != static_cast<std::size_t>(image.width) * image.height) {
     fail(path, "cannot write an empty or malformed image", "");
   }
-  auto out = OIIO::ImageOutput::create(path.string());
-  if (!out) fail(path, "cannot write", OIIO::geterror());
-  const bool png = lowerExtension(path) == ".png";
-  OIIO::ImageSpec spec(image.width, image.height, 4,
-                       png ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
-  bool ok = false;
-  if (png) {
-    spec.attribute("oiio:UnassociatedAlpha", 1);  // already straight: OIIO must not convert
-    const std::vector<uint8_t> bytes = toStraight8(image);
-    ok = out->open(path.string(), spec) && out->write_image(OIIO::TypeDesc::UINT8, bytes.data());
-  } else {
-    spec.attribute("compression", "zip");
-    ok = out->open(path.string(), spec) &&
-         out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data());
+  std::string error;
+  if (!imageIo().writeFile(image, path.string(), lowerExtension(path) == ".png", error)) {
+    fail(path, "cannot write", error);
   }
-  const std::string error = ok ? std::string() : out->geterror();
-  if (!out->close() || !ok) fail(path, "cannot write", ok ? out->geterror() : error);
 }
 
 void writeImage(const Image& image, const std::filesystem::path& path) {
@@ -108,35 +141,9 @@ void writeImage(const Image& image, const std::filesystem::path& path) {
 }
 
 Image readImage(const std::filesystem::path& path) {
-  const bool png = lowerExtension(path) == ".png";
-  OIIO::ImageSpec config;
-  if (png) config.attribute("oiio:UnassociatedAlpha", 1);  // premultiplied below, in float
-  auto in = OIIO::ImageInput::open(path.string(), &config);
-  if (!in) fail(path, "cannot read image", OIIO::geterror());
-  const OIIO::ImageSpec& spec = in->spec();
-  const int channels = spec.nchannels;
-  if (spec.width <= 0 || spec.height <= 0 || channels < 1 || spec.depth > 1) {
-    fail(path, "unsupported image layout", "");
-  }
-  const std::size_t pixelCount = static_cast<std::size_t>(spec.width) * spec.height;
-  if (pixelCount > (std::size_t{1} << 31)) fail(path, "image too large", "");
-  std::vector<float> raw(pixelCount * channels);
-  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data())) {
-    fail(path, "cannot read image", in->geterror());
-  }
-  in->close();
-  // Gray, gray + alpha, RGB, RGBA (extra channels ignored).
-  const int alphaChannel = spec.alpha_channel >= 0            ? spec.alpha_channel
-                           : (channels == 2 || channels >= 4) ? channels - 1
-                                                              : -1;
-  Image image(spec.width, spec.height);
-  for (std::size_t i = 0; i < pixelCount; ++i) {
-    const float* p = &raw[i * channels];
-    const float a = alphaChannel >= 0 ? p[alphaChannel] : 1.0f;
-    glm::vec4 v = channels >= 3 ? glm::vec4(p[0], p[1], p[2], a) : glm::vec4(p[0], p[0], p[0], a);
-    if (png) v = glm::vec4(glm::vec3(v) * a, a);
-    image.pixels[i] = v;
-  }
+  Image image;
+  std::string error;
+  if (!imageIo().readFile(path.string(), image, error)) fail(path, "cannot read image", error);
   return image;
 }
 
@@ -148,26 +155,24 @@ ImageComparison compareImages(const Image& a, const Image& b, double tolerance,
   result.heightPx = a.height;
   result.tolerance = tolerance;
   if (a.pixels.empty()) return result;
-  const OIIO::ImageBuf bufA = wrap(a);
-  const OIIO::ImageBuf bufB = wrap(b);
+  const module::Entries& io = imageIo();
   const float threshold = static_cast<float>(tolerance);
-  auto toError = [](const OIIO::ImageBufAlgo::CompareResults& r) {
-    return ChannelError{r.rms_error, psnrOf(r.rms_error), r.maxerror};
+  auto compareChannels = [&](int begin, int end) {
+    module::CompareResult r;
+    std::string error;
+    if (!io.compare(a, b, threshold, begin, end, r, error)) {
+      throw DataError("cannot compare " + nameA + " and " + nameB + ": " + error);
+    }
+    return r;
   };
-  OIIO::ROI roi = bufA.roi();
-  const auto all = OIIO::ImageBufAlgo::compare(bufA, bufB, threshold, threshold, roi, 1);
-  // OpenImageIO also flags `error` when some value exceeds the threshold; only an error without
-  // failures means the comparison itself did not run.
-  if (all.error && all.nfail == 0) throw DataError("cannot compare " + nameA + " and " + nameB);
-  result.overall = toError(all);
-  result.pixelsOverTolerance = static_cast<int64_t>(all.nfail);
-  result.maxErrorX = all.maxx;
-  result.maxErrorY = all.maxy;
+  const module::CompareResult all = compareChannels(0, 4);
+  result.overall = ChannelError{all.rmsError, psnrOf(all.rmsError), all.maxError};
+  result.pixelsOverTolerance = all.failures;
+  result.maxErrorX = all.maxX;
+  result.maxErrorY = all.maxY;
   for (int c = 0; c < 4; ++c) {
-    roi.chbegin = c;
-    roi.chend = c + 1;
-    result.channel[c] =
-        toError(OIIO::ImageBufAlgo::compare(bufA, bufB, threshold, threshold, roi, 1));
+    const module::CompareResult r = compareChannels(c, c + 1);
+    result.channel[c] = ChannelError{r.rmsError, psnrOf(r.rmsError), r.maxError};
   }
   return result;
 }
@@ -186,11 +191,12 @@ void writeDiffImage(const Image& a, const Image& b, const std::filesystem::path&
   if (largest > 0.0f) {
     for (glm::vec4& p : magnitude.pixels) p /= largest;
   }
-  const OIIO::ImageBuf heat = OIIO::ImageBufAlgo::color_map(wrap(magnitude), 0, "inferno");
-  if (heat.has_error()) throw DataError(path.string() + ": cannot build diff: " + heat.geterror());
+  std::vector<float> rgb;
+  std::string error;
+  if (!imageIo().infernoMap(magnitude, rgb, error)) {
+    throw DataError(path.string() + ": cannot build diff: " + error);
+  }
   Image out(a.width, a.height);
-  std::vector<float> rgb(static_cast<std::size_t>(a.width) * a.height * 3);
-  heat.get_pixels(heat.roi(), OIIO::TypeDesc::FLOAT, rgb.data());
   for (std::size_t i = 0; i < out.pixels.size(); ++i) {
     out.pixels[i] = glm::vec4(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2], 1.0f);
   }

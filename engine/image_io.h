@@ -1,5 +1,6 @@
 #pragma once
-// Image files and image comparison (the only file that includes OpenImageIO is image_io.cpp).
+// Image files and image comparison. OpenImageIO does the work in a module loaded on first use
+// (image_io_module.h; the only file that includes OpenImageIO is image_io_oiio.cpp).
 //
 // Formats, chosen by extension:
 // - .exr: 32-bit float RGBA exactly as rendered: premultiplied (EXR's own convention), lossless.

@@ -11,6 +11,8 @@ set(VF_PYTHON_INSTALL_DIR
     "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
     CACHE STRING "Where cmake --install puts the module, relative to the prefix")
 install(TARGETS volflow_python LIBRARY DESTINATION ${VF_PYTHON_INSTALL_DIR} COMPONENT python)
+# The image I/O module beside the extension, where engine/image_io.cpp looks first.
+install(TARGETS volflow_image_io LIBRARY DESTINATION ${VF_PYTHON_INSTALL_DIR} COMPONENT python)
 
 if(VF_BUILD_TESTS)
   add_test(NAME python_tests

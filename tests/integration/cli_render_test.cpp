@@ -236,6 +236,27 @@ TEST(CliRender, HelpAndBadFlags) {
   EXPECT_EQ(r.exitCode, 0) << r.output;
 }
 
+// The program does not link OpenImageIO: image I/O is a module loaded on first use, and without it
+// every command that needs no image still runs while one that writes an image fails clearly,
+// writing nothing.
+TEST(CliRender, WithoutTheImageModuleOnlyImageIoFails) {
+  const auto dir = test::scratchDir("no_image_module");
+  const auto copy = dir / "volflow";
+  std::filesystem::copy_file(VF_VOLFLOW_EXE, copy,
+                             std::filesystem::copy_options::overwrite_existing);
+  const auto run = [&](const std::string& arguments) {
+    return test::runCommand(quoted(copy) + " " + arguments + " 2>&1");
+  };
+  auto r = run("info --builtin");
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  const auto png = dir / "out.png";
+  r = run("render --size 16x16 -o " + quoted(png));
+  EXPECT_EQ(r.exitCode, 1) << r.output;
+  EXPECT_NE(r.output.find("volflow_image_io.so not found"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find((dir / "volflow_image_io.so").string()), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(png));
+}
+
 TEST(CliCompare, PrintsJsonAndFailsOnSizeMismatch) {
   const auto dir = test::scratchDir("compare");
   Image a(4, 4);

@@ -66,7 +66,10 @@ std::filesystem::path scratchDir(const std::string& name) {
 }
 
 CommandResult runVolflow(const std::string& arguments) {
-  const std::string command = std::string("\"") + VF_VOLFLOW_EXE + "\" " + arguments + " 2>&1";
+  return runCommand(std::string("\"") + VF_VOLFLOW_EXE + "\" " + arguments + " 2>&1");
+}
+
+CommandResult runCommand(const std::string& command) {
   CommandResult result;
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return result;

@@ -20,6 +20,8 @@ struct CommandResult {
   int exitCode = -1;
   std::string output;  // stdout and stderr together
 };
+// Runs a shell command line and collects what it prints.
+CommandResult runCommand(const std::string& command);
 // Runs the built `volflow` command with the given argument string (shell-quoted by the caller).
 CommandResult runVolflow(const std::string& arguments);
 
