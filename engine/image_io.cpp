@@ -18,7 +18,7 @@
 namespace vf {
 namespace {
 
-namespace module = image_io_module;
+namespace io_module = image_io_module;
 
 [[noreturn]] void fail(const std::filesystem::path& path, const std::string& what,
                        const std::string& detail) {
@@ -45,15 +45,15 @@ std::vector<std::filesystem::path> moduleCandidates() {
   }
   std::vector<std::filesystem::path> candidates;
   for (const auto& folder : folders) {
-    candidates.push_back(folder / module::kFileName);
+    candidates.push_back(folder / io_module::kFileName);
     candidates.push_back(
-        (folder / ".." / "lib" / "volflow" / module::kFileName).lexically_normal());
+        (folder / ".." / "lib" / "volflow" / io_module::kFileName).lexically_normal());
   }
   return candidates;
 }
 
 struct LoadedModule {
-  const module::Entries* entries = nullptr;
+  const io_module::Entries* entries = nullptr;
   std::string error;  // why there is no module, when entries is null
 };
 
@@ -73,23 +73,23 @@ LoadedModule loadModule() {
       return {nullptr, candidate.string() +
                            ": cannot load the image I/O module: " + (why ? why : "unknown error")};
     }
-    using EntryFunction = const module::Entries* (*)();
-    const auto entry = reinterpret_cast<EntryFunction>(dlsym(handle, module::kEntrySymbol));
-    const module::Entries* entries = entry ? entry() : nullptr;
-    if (!entries || entries->abiVersion != module::kAbiVersion) {
+    using EntryFunction = const io_module::Entries* (*)();
+    const auto entry = reinterpret_cast<EntryFunction>(dlsym(handle, io_module::kEntrySymbol));
+    const io_module::Entries* entries = entry ? entry() : nullptr;
+    if (!entries || entries->abiVersion != io_module::kAbiVersion) {
       return {nullptr,
               candidate.string() + ": not the image I/O module of this build (rebuild volflow)"};
     }
     return {entries, ""};
   }
-  return {nullptr, std::string("image I/O module ") + module::kFileName +
+  return {nullptr, std::string("image I/O module ") + io_module::kFileName +
                        " not found (looked for " + tried +
                        "): it is built and installed with volflow"};
 }
 
 // The module, loaded once per process on first use (a process-wide resource by nature, as the
 // dynamic loader's state is); throws DataError with the reason when it cannot be loaded.
-const module::Entries& imageIo() {
+const io_module::Entries& imageIo() {
   static const LoadedModule loaded = loadModule();
   if (!loaded.entries) throw DataError(loaded.error);
   return *loaded.entries;
@@ -155,23 +155,23 @@ ImageComparison compareImages(const Image& a, const Image& b, double tolerance,
   result.heightPx = a.height;
   result.tolerance = tolerance;
   if (a.pixels.empty()) return result;
-  const module::Entries& io = imageIo();
+  const io_module::Entries& io = imageIo();
   const float threshold = static_cast<float>(tolerance);
   auto compareChannels = [&](int begin, int end) {
-    module::CompareResult r;
+    io_module::CompareResult r;
     std::string error;
     if (!io.compare(a, b, threshold, begin, end, r, error)) {
       throw DataError("cannot compare " + nameA + " and " + nameB + ": " + error);
     }
     return r;
   };
-  const module::CompareResult all = compareChannels(0, 4);
+  const io_module::CompareResult all = compareChannels(0, 4);
   result.overall = ChannelError{all.rmsError, psnrOf(all.rmsError), all.maxError};
   result.pixelsOverTolerance = all.failures;
   result.maxErrorX = all.maxX;
   result.maxErrorY = all.maxY;
   for (int c = 0; c < 4; ++c) {
-    const module::CompareResult r = compareChannels(c, c + 1);
+    const io_module::CompareResult r = compareChannels(c, c + 1);
     result.channel[c] = ChannelError{r.rmsError, psnrOf(r.rmsError), r.maxError};
   }
   return result;
