@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -203,6 +204,23 @@ TEST(MeshDataMode, GhostCellsAreRenderedOnce) {
     ASSERT_EQ(r.exitCode, 0) << r.output;
     EXPECT_LE(maxAbsDifference(out, single), kTolerance) << ranks << " ranks";
   }
+}
+
+TEST(MeshDataMode, ACrackedPartitionRendersAsTheCellsSay) {
+  const fs::path dir = test::scratchDir("mesh_data_crack");
+  writePvtuMesh(makeSpxStyleMesh(), dir / "spx.pvtu", PvtuWriteOptions{2, false});
+  // Piece 1's points that piece 0 also has move a little: the pieces no longer share faces, and
+  // every rank count renders the two pieces' cells as one node does.
+  const PvtuIndex index = readPvtuIndex(dir / "spx.pvtu");
+  const TetMesh first = readPvtuPiece(index, 0);
+  TetMesh second = readPvtuPiece(index, 1);
+  std::set<std::array<float, 3>> shared;
+  for (const glm::vec3& p : first.positions) shared.insert({p.x, p.y, p.z});
+  for (glm::vec3& p : second.positions) {
+    if (shared.count({p.x, p.y, p.z}) > 0) p.y += 1e-6f * (1.0f + std::abs(p.y));
+  }
+  writeVtuMesh(second, index.pieces[1]);
+  expectDataModeMatches(dir, writeScene(dir, "s.json", "spx.pvtu", ""), "", {2, 3}, "cracked");
 }
 
 TEST(MeshDataMode, StatsCountEveryCellOnceAsOwned) {
