@@ -1,10 +1,21 @@
 // The `volflow` command: the one place that parses the command line and reports errors.
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "apps/commands.h"
 #include "distributed/communicator.h"
 #include "engine/error.h"
+
+namespace {
+
+// One write per message: under mpirun the launcher's own messages share the stream, and a
+// message written in pieces can be split by them.
+void report(const char* prefix, const char* message) {
+  std::cerr << (std::string("volflow: ") + prefix + message + "\n") << std::flush;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App root{"volflow: exact, parallel CPU volume rendering of tetrahedral meshes and volumes"};
@@ -25,19 +36,19 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const vf::dist::RankFailure& e) {
     // Every rank of a distributed run gets it; rank 0 alone prints it.
-    if (e.reportHere()) std::cerr << "volflow: error: " << e.what() << "\n";
+    if (e.reportHere()) report("error: ", e.what());
     return e.usageError() ? 2 : 1;
   } catch (const vf::UsageError& e) {
-    std::cerr << "volflow: usage error: " << e.what() << "\n";
+    report("usage error: ", e.what());
     return 2;
   } catch (const vf::DataError& e) {
-    std::cerr << "volflow: error: " << e.what() << "\n";
+    report("error: ", e.what());
     return 1;
   } catch (const std::bad_alloc&) {
-    std::cerr << "volflow: error: out of memory\n";
+    report("error: ", "out of memory");
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "volflow: error: " << e.what() << "\n";
+    report("error: ", e.what());
     return 1;
   }
   return 0;
