@@ -114,23 +114,6 @@ void writeTextAtomically(const std::filesystem::path& path, const std::string& t
   file.commit();
 }
 
-// The data, the method's setup (every "*_bytes" count it reports) and the frames held at once
-// against --max-memory, before any frame is rendered.
-void checkRenderBudget(const SceneData& data, const RunStats& setupStats, const Scene& scene,
-                       int framesHeld, std::size_t maxBytes) {
-  if (maxBytes == 0) return;
-  std::size_t bytes = 0;
-  if (data.mesh) bytes += data.mesh->bytes();
-  if (data.topology) bytes += data.topology->bytes();
-  if (data.volume) bytes += data.volume->bytes();
-  for (const auto& [name, count] : setupStats.counts) {
-    if (name.ends_with("_bytes") && count > 0) bytes += static_cast<std::size_t>(count);
-  }
-  bytes += static_cast<std::size_t>(framesHeld) * static_cast<std::size_t>(scene.widthPx) *
-           static_cast<std::size_t>(scene.heightPx) * sizeof(glm::vec4);
-  checkMemoryBudget(bytes, maxBytes, scene.sourceName + ": render (data, setup and images)");
-}
-
 Json rankRowJson(const dist::RankStatsRow& row) {
   return {{"load_seconds", row.loadSeconds},
           {"setup_seconds", row.setupSeconds},
@@ -275,7 +258,6 @@ void runRender(const RenderArgs& args) {
     scene.heightPx = h;
   }
   validateImageSize(scene.widthPx, scene.heightPx, scene.sourceName);
-  scene.render = options;  // the loader honours options.maxMemoryBytes
   if (options.distribute != DistributeMode::Off && dist::launchedByMpi()) {
     runRenderOnRanks(args, scene, options);  // checks the request on every rank, reports once
     return;
@@ -284,7 +266,8 @@ void runRender(const RenderArgs& args) {
 
   const ThreadLimit threadLimit(options.threads);
   const Stopwatch loadWatch;
-  const SceneData data = args.scene.empty() ? loadBuiltInData(scene) : loadSceneData(scene);
+  const SceneData data = args.scene.empty() ? loadBuiltInData(scene, options.maxMemoryBytes)
+                                            : loadSceneData(scene, options.maxMemoryBytes);
   const double loadSeconds = loadWatch.seconds();
   const Camera camera = applyCameraOverrides(sceneCamera(scene, data), args.overrides, data.bounds);
   validateCamera(camera, scene.sourceName.c_str());
@@ -294,7 +277,11 @@ void runRender(const RenderArgs& args) {
   const Stopwatch setupWatch;
   const auto renderer = makeRenderer(data, options, setupStats);
   const double setupSeconds = setupWatch.seconds();
-  checkRenderBudget(data, setupStats, scene, std::min(args.frames, 3), options.maxMemoryBytes);
+  const std::size_t footprintBytes = renderFootprintBytes(data, *renderer, std::min(args.frames, 3),
+                                                          scene.widthPx, scene.heightPx);
+  setupStats.count("footprint_bytes", static_cast<int64_t>(footprintBytes));
+  checkMemoryBudget(footprintBytes, options.maxMemoryBytes,
+                    scene.sourceName + ": render (data, setup and images)");
 
   const int frames = args.frames;
   std::vector<Camera> cameras;

@@ -33,7 +33,7 @@ inline TetMesh spxOrBuiltInMesh() {
 inline SceneData benchSceneData(TetMesh mesh) {
   Scene scene;
   scene.sourceName = "<bench>";
-  return meshSceneData(std::move(mesh), scene);
+  return meshSceneData(std::move(mesh), scene, /*maxMemoryBytes=*/0);
 }
 
 // SPX subdivided 0, 1, 2... times (x8 cells each), built on first use and kept for the run.

@@ -164,13 +164,8 @@ void appendWedge(const int32_t* ids, std::vector<Tet>& out) {
   // Vertex 0 is the smallest, so the quads 0-1-4-3 and 2-0-3-5 split through it: the top
   // triangle with apex 0 is one tet, and the pyramid 1-2-5-4 with apex 0 splits on its own base.
   appendTet(out, v, 0, 3, 4, 5);
-  if (splitsThrough(v[1], v[2], v[5], v[4])) {
-    appendTet(out, v, 0, 1, 2, 5);
-    appendTet(out, v, 0, 1, 5, 4);
-  } else {
-    appendTet(out, v, 0, 1, 2, 4);
-    appendTet(out, v, 0, 2, 5, 4);
-  }
+  const int32_t pyramid[5] = {v[1], v[2], v[5], v[4], v[0]};
+  appendPyramid(pyramid, out);
 }
 
 void appendHexahedron(const int32_t* ids, std::vector<Tet>& out) {

@@ -71,11 +71,12 @@ TransferFunction sceneTransferFunction(const Scene& scene, double lo, double hi,
                           recipe.unitDistance.value_or(base.unitDistance()), scene.sourceName);
 }
 
-SceneData meshSceneData(TetMesh mesh, const Scene& scene) {
-  return meshSceneData(std::make_shared<const TetMesh>(std::move(mesh)), scene);
+SceneData meshSceneData(TetMesh mesh, const Scene& scene, std::size_t maxMemoryBytes) {
+  return meshSceneData(std::make_shared<const TetMesh>(std::move(mesh)), scene, maxMemoryBytes);
 }
 
-SceneData meshSceneData(std::shared_ptr<const TetMesh> shared, const Scene& scene) {
+SceneData meshSceneData(std::shared_ptr<const TetMesh> shared, const Scene& scene,
+                        std::size_t maxMemoryBytes) {
   SceneData data;
   if (shared->tets.empty()) throw DataError(scene.sourceName + ": the mesh has no tetrahedra");
   try {
@@ -86,7 +87,7 @@ SceneData meshSceneData(std::shared_ptr<const TetMesh> shared, const Scene& scen
   }
   checkMemoryBudget(
       shared->bytes() + estimatedTopologyBytes(shared->tetCount(), shared->vertexCount()),
-      scene.render.maxMemoryBytes,
+      maxMemoryBytes,
       (scene.meshPath.empty() ? scene.sourceName : scene.meshPath.string()) +
           " (mesh and topology)");
   data.topology = std::make_shared<const MeshTopology>(buildTopology(*shared));
@@ -97,29 +98,30 @@ SceneData meshSceneData(std::shared_ptr<const TetMesh> shared, const Scene& scen
   return data;
 }
 
-SceneData loadSceneData(const Scene& scene) {
-  const std::size_t maxBytes = scene.render.maxMemoryBytes;
+SceneData loadSceneData(const Scene& scene, std::size_t maxMemoryBytes) {
   if (!scene.meshPath.empty()) {
-    checkFileFitsBudget(scene.meshPath, maxBytes);
+    checkFileFitsBudget(scene.meshPath, maxMemoryBytes);
     MeshReadOptions options;
     if (!scene.field.empty()) options.plot3dField = scene.field;
-    return meshSceneData(readMesh(scene.meshPath, options), scene);
+    return meshSceneData(readMesh(scene.meshPath, options), scene, maxMemoryBytes);
   }
   if (scene.volumePath.empty()) {
     throw DataError(scene.sourceName + ": the scene names neither a mesh nor a volume");
   }
-  checkFileFitsBudget(scene.volumePath, maxBytes);
-  return volumeSceneData(std::make_shared<const Volume>(readVolume(scene.volumePath)), scene);
+  checkFileFitsBudget(scene.volumePath, maxMemoryBytes);
+  return volumeSceneData(std::make_shared<const Volume>(readVolume(scene.volumePath)), scene,
+                         maxMemoryBytes);
 }
 
-SceneData volumeSceneData(Volume volume, const Scene& scene) {
-  return volumeSceneData(std::make_shared<const Volume>(std::move(volume)), scene);
+SceneData volumeSceneData(Volume volume, const Scene& scene, std::size_t maxMemoryBytes) {
+  return volumeSceneData(std::make_shared<const Volume>(std::move(volume)), scene, maxMemoryBytes);
 }
 
-SceneData volumeSceneData(std::shared_ptr<const Volume> volume, const Scene& scene) {
+SceneData volumeSceneData(std::shared_ptr<const Volume> volume, const Scene& scene,
+                          std::size_t maxMemoryBytes) {
   const std::string name = scene.volumePath.empty() ? scene.sourceName : scene.volumePath.string();
   if (volume->voxels.empty()) throw DataError(name + ": the volume has no voxels");
-  checkMemoryBudget(volume->bytes(), scene.render.maxMemoryBytes, name + " (voxels)");
+  checkMemoryBudget(volume->bytes(), maxMemoryBytes, name + " (voxels)");
   if (!scene.field.empty() && scene.field != volume->fieldName) {
     throwAtKey(scene.sourceName, "field",
                "no field named '" + scene.field + "' (have: " + volume->fieldName + ")");
@@ -156,8 +158,8 @@ Scene builtInScene() {
   return scene;
 }
 
-SceneData loadBuiltInData(const Scene& scene) {
-  return meshSceneData(makeSpxStyleMesh(), scene);
+SceneData loadBuiltInData(const Scene& scene, std::size_t maxMemoryBytes) {
+  return meshSceneData(makeSpxStyleMesh(), scene, maxMemoryBytes);
 }
 
 Camera sceneCamera(const Scene& scene, const SceneData& data) {

@@ -1,5 +1,6 @@
 #pragma once
 // Turns a parsed scene into the data a renderer draws.
+#include <cstddef>
 #include <memory>
 
 #include "engine/renderer.h"
@@ -8,24 +9,29 @@
 namespace vf {
 
 // Reads the mesh (building its topology) or the volume, picks the field, fills in the default
-// transfer function over the data range when the scene has none, and the bounds.
-SceneData loadSceneData(const Scene& scene);
+// transfer function over the data range when the scene has none, and the bounds. This is the one
+// place a mesh's topology is built. `maxMemoryBytes` is the `max_memory` of the options the data
+// will be rendered with (the scene file's merged with the command line's; 0: no limit): reading
+// refuses data that would not fit before allocating it.
+SceneData loadSceneData(const Scene& scene, std::size_t maxMemoryBytes);
 
 // The same for a mesh already in memory: the scene's field, its transfer function or the
 // default over the field's range, topology and bounds; `scene.sourceName` names it in errors.
-SceneData meshSceneData(TetMesh mesh, const Scene& scene);
+SceneData meshSceneData(TetMesh mesh, const Scene& scene, std::size_t maxMemoryBytes);
 // The same without copying a mesh or volume someone else holds (the Python module's objects).
-SceneData meshSceneData(std::shared_ptr<const TetMesh> mesh, const Scene& scene);
-SceneData volumeSceneData(std::shared_ptr<const Volume> volume, const Scene& scene);
+SceneData meshSceneData(std::shared_ptr<const TetMesh> mesh, const Scene& scene,
+                        std::size_t maxMemoryBytes);
+SceneData volumeSceneData(std::shared_ptr<const Volume> volume, const Scene& scene,
+                          std::size_t maxMemoryBytes);
 
 // The same for a volume already in memory: the scene's field must be the volume's, its transfer
 // function or the default over the voxel range, and the bounds.
-SceneData volumeSceneData(Volume volume, const Scene& scene);
+SceneData volumeSceneData(Volume volume, const Scene& scene, std::size_t maxMemoryBytes);
 
 // The scene `volflow render` draws without a scene file: the SPX-style mesh, framed.
 Scene builtInScene();
 // The built-in scene's data without reading any file.
-SceneData loadBuiltInData(const Scene& scene);
+SceneData loadBuiltInData(const Scene& scene, std::size_t maxMemoryBytes);
 
 // The scene's transfer function over a field's value range [lo, hi] of data within `bounds`: its
 // own nodes or the default, with its recipe applied (as the loaders build it; a mesh split across

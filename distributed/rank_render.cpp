@@ -8,6 +8,7 @@
 #include "distributed/rank_renderers.h"
 #include "engine/error.h"
 #include "engine/flow_graph.h"
+#include "engine/memory_budget.h"
 #include "engine/renderer.h"
 #include "engine/threads.h"
 #include "passes/render_methods.h"
@@ -95,7 +96,8 @@ void renderOnRanks(const RankRequest& request,
         checkOptionsRead(options, DataKind::Volume);  // makeRenderer checks in image mode
         if (me != 0) return;                          // rank 0 reads
       }
-      data = request.builtInScene ? loadBuiltInData(request.scene) : loadSceneData(request.scene);
+      data = request.builtInScene ? loadBuiltInData(request.scene, options.maxMemoryBytes)
+                                  : loadSceneData(request.scene, options.maxMemoryBytes);
     });
     row.loadSeconds = loadWatch.seconds();
     result.setupStats.add("load", row.loadSeconds);
@@ -120,6 +122,10 @@ void renderOnRanks(const RankRequest& request,
     } else {
       runPhase(comm, "setup", [&] {
         renderer = makeRenderer(data, options, result.setupStats);
+        checkMemoryBudget(
+            renderFootprintBytes(data, *renderer, 1, request.scene.widthPx, request.scene.heightPx),
+            options.maxMemoryBytes,
+            "rank " + std::to_string(me) + ": render (data, setup and image)");
         share = makeImageModeRenderer(comm, renderer, data, options);
       });
       if (data.mesh) result.tets = static_cast<std::int64_t>(data.mesh->tets.size());

@@ -35,6 +35,8 @@ class Integrator {
   // renderer may leave out cells whose scalars lie in such a range: over the length a ray spends
   // in them, its pixel moves by at most 2 B L in any channel.
   virtual double contributionBound(double scalarLo, double scalarHi) const = 0;
+  // Bytes of the tables the integrator holds (pieces, Psi or pre-integrated tables).
+  virtual std::size_t bytes() const = 0;
 };
 
 // The one factory for integrators (exact, partial, preintegrated, midpoint).

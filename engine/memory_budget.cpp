@@ -70,10 +70,10 @@ void checkMemoryBudget(std::size_t neededBytes, std::size_t maxBytes, const std:
 }
 
 std::size_t estimatedTopologyBytes(std::size_t tetCount, std::size_t vertexCount) {
-  // Per tet: ~2 faces of 12 bytes + 8 of cell incidence, 16 of cell faces, 3 use-set entries of 4
-  // per face; the construction sorts 4 (face, cell) records of 16 bytes per tet.
-  constexpr std::size_t kPerTet = 2 * (12 + 8) + 16 + 2 * 3 * 4 + 4 * 16;
-  constexpr std::size_t kPerVertex = 4;
+  // Per tet: ~2 faces of 12 bytes + 8 of cell incidence, 16 of cell faces; the construction
+  // sorts 4 face records of 12 bytes and their 1-byte radix keys per tet.
+  constexpr std::size_t kPerTet = 2 * (12 + 8) + 16 + 4 * (12 + 1);
+  constexpr std::size_t kPerVertex = 8 + 8 + 4;
   return tetCount * kPerTet + vertexCount * kPerVertex;
 }
 

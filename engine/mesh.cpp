@@ -25,8 +25,7 @@ std::size_t TetMesh::bytes() const {
 
 std::size_t MeshTopology::bytes() const {
   return faces.size() * sizeof(TriFace) + faceCells.size() * sizeof(faceCells[0]) +
-         cellFaces.size() * sizeof(cellFaces[0]) + useSetOffsets.size() * sizeof(int32_t) +
-         useSetFaces.size() * sizeof(int32_t);
+         cellFaces.size() * sizeof(cellFaces[0]);
 }
 
 double signedVolume(const TetMesh& mesh, const Tet& tet) {

@@ -35,15 +35,13 @@ struct TetMesh {
   std::size_t bytes() const;
 };
 
-// Faces, face -> cell incidence and vertex -> face use sets, derived once per mesh.
+// Faces, face -> cell and cell -> face incidence, derived once per mesh (by the scene loader).
 // Boundary faces have faceCells[f][1] == -1. A face shared by more than two tets is non-manifold:
 // it keeps its first two cells and is counted in nonManifoldFaceCount.
 struct MeshTopology {
   std::vector<TriFace> faces;                     // unique, sorted lexicographically
   std::vector<std::array<int32_t, 2>> faceCells;  // the one or two tets of each face
   std::vector<std::array<int32_t, 4>> cellFaces;  // the four faces of each tet
-  std::vector<int32_t> useSetOffsets;             // CSR: vertexCount + 1 entries
-  std::vector<int32_t> useSetFaces;               // faces incident to each vertex
   std::size_t boundaryFaceCount = 0;
   std::size_t nonManifoldFaceCount = 0;
 

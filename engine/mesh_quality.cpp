@@ -185,6 +185,15 @@ TetTally tallyTets(const TetMesh& mesh, double zeroVolume, double sliverRatio,
       });
 }
 
+// Vertices no tet names (indices are checked by buildTopology before this runs).
+std::size_t unusedVertexCount(const TetMesh& mesh) {
+  std::vector<uint8_t> used(mesh.vertexCount(), 0);
+  for (const Tet& tet : mesh.tets) {
+    for (const int32_t v : tet) used[static_cast<std::size_t>(v)] = 1;
+  }
+  return static_cast<std::size_t>(std::count(used.begin(), used.end(), uint8_t{0}));
+}
+
 std::size_t duplicatedVertices(const TetMesh& mesh) {
   struct Key {
     std::array<uint32_t, 3> bits;
@@ -772,8 +781,7 @@ MeshQuality analyzeMeshQuality(const TetMesh& mesh, const MeshTopology& topology
   q.sliverTets = t.slivers;
   q.minRadiusRatio = t.minRatio;
   q.duplicatedVertices = duplicatedVertices(mesh);
-  for (std::size_t v = 0; v < mesh.vertexCount() && v + 1 < topology.useSetOffsets.size(); ++v)
-    q.unusedVertices += topology.useSetOffsets[v + 1] == topology.useSetOffsets[v];
+  q.unusedVertices = unusedVertexCount(mesh);
   q.nonManifoldFaces = topology.nonManifoldFaceCount;
   q.foldedFaces = foldedFaces(mesh, topology, usable);
   const NonConforming nc = nonConformingFaces(mesh, topology, usable, bounds);

@@ -1,4 +1,4 @@
-// buildTopology: unique faces, face -> cell incidence and vertex -> face use sets.
+// buildTopology: unique faces, face -> cell incidence and cell -> face incidence.
 //
 // Understanding: every tet contributes four triangles (the face opposite each of its vertices),
 // each keyed by its ascending vertex ids (a, b, c). The triangles are put in (a, b, c, tet) order
@@ -110,7 +110,7 @@ MeshTopology buildTopology(const TetMesh& mesh) {
   MeshTopology topo;
   const std::size_t vertexCount = mesh.vertexCount();
   const std::size_t tetCount = mesh.tetCount();
-  // The code packs tet << 2 in 32 bits; face and use-set ids are int32 by the header's contract.
+  // The code packs tet << 2 in 32 bits; face ids are int32 by the header's contract.
   constexpr std::size_t kMaxTets = std::size_t{1} << 29;
   if (tetCount >= kMaxTets) {
     throw DataError("mesh has " + std::to_string(tetCount) + " tets; at most " +
@@ -120,7 +120,6 @@ MeshTopology buildTopology(const TetMesh& mesh) {
     throw DataError("mesh has too many vertices: " + std::to_string(vertexCount));
   }
   checkIndices(mesh);
-  resizeLarge(topo.useSetOffsets, vertexCount + 1);
   if (tetCount == 0) return topo;
 
   // 1. Per chunk, how many faces fall in each coarse bucket.
@@ -230,15 +229,11 @@ MeshTopology buildTopology(const TetMesh& mesh) {
     throw DataError("mesh has too many faces: " + std::to_string(totalFaces));
   }
 
-  // 4. Faces, their cells and the cells' faces; count the faces where each vertex is b or c.
+  // 4. Faces, their cells and the cells' faces.
   resizeLarge(topo.faces, static_cast<std::size_t>(totalFaces));
   resizeLarge(topo.faceCells, static_cast<std::size_t>(totalFaces));
   resizeLarge(topo.cellFaces, tetCount);
-  std::vector<std::atomic<int32_t>> tail(vertexCount);
   const auto vertexRange = tbb::blocked_range<std::size_t>(0, vertexCount, kVertexGrain);
-  tbb::parallel_for(vertexRange, [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t v = r.begin(); v != r.end(); ++v) tail[v].store(0, std::memory_order_relaxed);
-  });
   std::atomic<std::size_t> boundary{0};
   std::atomic<std::size_t> nonManifold{0};
   tbb::parallel_for(vertexRange, [&](const tbb::blocked_range<std::size_t>& r) {
@@ -255,8 +250,6 @@ MeshTopology buildTopology(const TetMesh& mesh) {
         topo.faces[face] = {static_cast<int32_t>(v), e->b, e->c};
         topo.faceCells[face] = {static_cast<int32_t>(e->code >> 2),
                                 uses > 1 ? static_cast<int32_t>(e[1].code >> 2) : -1};
-        tail[e->b].fetch_add(1, std::memory_order_relaxed);
-        tail[e->c].fetch_add(1, std::memory_order_relaxed);
         if (uses == 1) ++localBoundary;
         if (uses > 2) ++localNonManifold;
         for (; e != run; ++e) topo.cellFaces[e->code >> 2][e->code & 3u] = face;
@@ -268,43 +261,6 @@ MeshTopology buildTopology(const TetMesh& mesh) {
   });
   topo.boundaryFaceCount = boundary.load();
   topo.nonManifoldFaceCount = nonManifold.load();
-  std::vector<FaceEntry>().swap(entries);
-  std::vector<int64_t>().swap(bucketStart);
-
-  // 5. Use sets. A vertex's faces where it is b or c come from smaller buckets, so their ids
-  // precede the contiguous run of faces it heads: gather those, sort, then append the run.
-  std::vector<int32_t> tailCount(vertexCount);
-  {
-    int64_t sum = 0;
-    for (std::size_t v = 0; v < vertexCount; ++v) {
-      tailCount[v] = tail[v].load(std::memory_order_relaxed);
-      topo.useSetOffsets[v] = static_cast<int32_t>(sum);
-      sum += tailCount[v] + faceCount[v];
-      tail[v].store(0, std::memory_order_relaxed);
-    }
-    topo.useSetOffsets[vertexCount] = static_cast<int32_t>(sum);
-  }
-  resizeLarge(topo.useSetFaces, static_cast<std::size_t>(topo.useSetOffsets[vertexCount]));
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, static_cast<std::size_t>(totalFaces), kItemGrain),
-      [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t f = r.begin(); f != r.end(); ++f) {
-          for (int k = 1; k < 3; ++k) {
-            const int32_t v = topo.faces[f][k];
-            topo.useSetFaces[topo.useSetOffsets[v] +
-                             tail[v].fetch_add(1, std::memory_order_relaxed)] =
-                static_cast<int32_t>(f);
-          }
-        }
-      });
-  tbb::parallel_for(vertexRange, [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t v = r.begin(); v != r.end(); ++v) {
-      int32_t* first = topo.useSetFaces.data() + topo.useSetOffsets[v];
-      std::sort(first, first + tailCount[v]);
-      const auto headed = static_cast<int32_t>(faceStart[v]);
-      for (int32_t i = 0; i < faceCount[v]; ++i) first[tailCount[v] + i] = headed + i;
-    }
-  });
   return topo;
 }
 

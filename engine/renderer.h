@@ -1,5 +1,6 @@
 #pragma once
 // Render methods: view-independent setup once, then frames.
+#include <cstddef>
 #include <memory>
 #include <vector>
 
@@ -42,6 +43,9 @@ class Renderer {
   // UsageError for a method that cannot render a part of the frame.
   virtual Image renderTiles(const View& view, const std::vector<ImageTile>& tiles,
                             RunStats& stats) const;
+  // Bytes of what setup built and every frame reads, beyond the SceneData (index, BVH, bricks,
+  // integrator tables, per-cell copies). Counted against --max-memory.
+  virtual std::size_t setupBytes() const = 0;
 };
 
 // The factory, makeRenderer, is in passes/render_methods.h.

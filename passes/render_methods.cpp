@@ -11,6 +11,16 @@ Image Renderer::renderTiles(const View&, const std::vector<ImageTile>&, RunStats
       "zsweep and bricks)");
 }
 
+std::size_t renderFootprintBytes(const SceneData& data, const Renderer& renderer, int framesHeld,
+                                 int widthPx, int heightPx) {
+  std::size_t bytes = renderer.setupBytes();
+  if (data.mesh) bytes += data.mesh->bytes();
+  if (data.topology) bytes += data.topology->bytes();
+  if (data.volume) bytes += data.volume->bytes();
+  return bytes + static_cast<std::size_t>(framesHeld) * static_cast<std::size_t>(widthPx) *
+                     static_cast<std::size_t>(heightPx) * sizeof(glm::vec4);
+}
+
 std::unique_ptr<Renderer> makeRenderer(const SceneData& data, const RenderOptions& options,
                                        RunStats& setupStats) {
   const bool isMesh = data.mesh != nullptr;

@@ -266,12 +266,13 @@ struct Prepared {
 Prepared prepare(const SceneRequest& r) {
   Prepared p;
   p.scene = parseSceneText(r.scene.dump(), r.sourceName, r.baseDir);
+  const std::size_t maxMemoryBytes = p.scene.render.maxMemoryBytes;
   if (r.mesh) {
-    p.data = meshSceneData(r.mesh, p.scene);
+    p.data = meshSceneData(r.mesh, p.scene, maxMemoryBytes);
   } else if (r.volume) {
-    p.data = volumeSceneData(r.volume, p.scene);
+    p.data = volumeSceneData(r.volume, p.scene, maxMemoryBytes);
   } else {
-    p.data = loadSceneData(p.scene);
+    p.data = loadSceneData(p.scene, maxMemoryBytes);
   }
   return p;
 }

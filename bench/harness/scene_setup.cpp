@@ -18,21 +18,21 @@ std::string loadData(const SceneSpec& spec, LoadedScene& s) {
   switch (spec.source) {
     case SceneSource::SceneFile:
       s.scene = parseSceneFile(spec.path);
-      s.data = loadSceneData(s.scene);
+      s.data = loadSceneData(s.scene, s.scene.render.maxMemoryBytes);
       return spec.path.string();
     case SceneSource::MeshFile:
     case SceneSource::VolumeFile:
       s.scene.sourceName = spec.path.string();
       (spec.source == SceneSource::MeshFile ? s.scene.meshPath : s.scene.volumePath) = spec.path;
       s.scene.field = spec.field;
-      s.data = loadSceneData(s.scene);
+      s.data = loadSceneData(s.scene, s.scene.render.maxMemoryBytes);
       return spec.path.string();
     case SceneSource::SpxFile:
       if (std::filesystem::exists(spec.path)) {
         // As `volflow render` draws a scene that names only the mesh: default TF, framed.
         s.scene.sourceName = spec.path.string();
         s.scene.meshPath = spec.path;
-        s.data = loadSceneData(s.scene);
+        s.data = loadSceneData(s.scene, s.scene.render.maxMemoryBytes);
         return spec.path.string();
       }
       if (!spec.fallbackToBuiltIn) {
@@ -40,11 +40,11 @@ std::string loadData(const SceneSpec& spec, LoadedScene& s) {
         return "";
       }
       s.scene = builtInScene();
-      s.data = loadBuiltInData(s.scene);
+      s.data = loadBuiltInData(s.scene, s.scene.render.maxMemoryBytes);
       return "built-in SPX-style mesh (" + spec.path.string() + " absent)";
     case SceneSource::Spx:
       s.scene = builtInScene();
-      s.data = loadBuiltInData(s.scene);
+      s.data = loadBuiltInData(s.scene, s.scene.render.maxMemoryBytes);
       return "built-in SPX-style mesh";
     case SceneSource::MarschnerLobb:
     case SceneSource::Ramp: {
@@ -52,8 +52,8 @@ std::string loadData(const SceneSpec& spec, LoadedScene& s) {
       const bool ml = spec.source == SceneSource::MarschnerLobb;
       s.scene.sourceName =
           ml ? "<marschner-lobb " + std::to_string(n) + ">" : "<ramp " + std::to_string(n) + ">";
-      s.data =
-          volumeSceneData(ml ? makeMarschnerLobbVolume(n) : makeRampVolume(glm::ivec3(n)), s.scene);
+      s.data = volumeSceneData(ml ? makeMarschnerLobbVolume(n) : makeRampVolume(glm::ivec3(n)),
+                               s.scene, s.scene.render.maxMemoryBytes);
       return s.scene.sourceName;
     }
   }
@@ -103,7 +103,7 @@ LoadedScene loadScene(const SceneSpec& spec, std::size_t index) {
       fine.field = s.data.scalars != nullptr ? s.data.scalars->name : "";
       TetMesh mesh = subdivideMesh(*s.data.mesh, spec.subdivideLevels);
       s.data = {};  // free the coarse mesh and its topology first
-      s.data = meshSceneData(std::move(mesh), fine);
+      s.data = meshSceneData(std::move(mesh), fine, fine.render.maxMemoryBytes);
     }
     if (spec.unitDistance > 0.0) {
       const TransferFunction& tf = s.data.transferFunction;

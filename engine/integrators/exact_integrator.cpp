@@ -303,6 +303,7 @@ class ExactIntegrator final : public Integrator {
   double contributionBound(double lo, double hi) const override {
     return pieces_.contributionBound(lo, hi);
   }
+  std::size_t bytes() const override { return pieces_.bytes(); }
 
  private:
   TfPieces pieces_;
@@ -323,6 +324,7 @@ class MidpointIntegrator final : public Integrator {
   double contributionBound(double lo, double hi) const override {
     return pieces_.contributionBound(lo, hi);
   }
+  std::size_t bytes() const override { return pieces_.bytes(); }
 
  private:
   TfPieces pieces_;

@@ -44,6 +44,8 @@ class PsiTable {
            fx * ((1.0 - fy) * row1[0] + fy * row1[1]);
   }
 
+  std::size_t bytes() const { return values_.size() * sizeof(double); }
+
  private:
   // gamma = 1 is infinite depth, where Psi vanishes (the integrand dies at once).
   static double psiAt(double gf, double gb) {
@@ -82,6 +84,7 @@ class PartialIntegrator final : public Integrator {
   double contributionBound(double lo, double hi) const override {
     return pieces_.contributionBound(lo, hi);
   }
+  std::size_t bytes() const override { return pieces_.bytes() + table_.bytes(); }
 
  private:
   TfPieces pieces_;

@@ -90,6 +90,7 @@ class PreintegratedIntegrator final : public Integrator {
     const double nodeHi = s0_ + (std::floor((hi - s0_) / scalarStep_) + 2.0) * scalarStep_;
     return pieces_.contributionBound(nodeLo, nodeHi);
   }
+  std::size_t bytes() const override { return pieces_.bytes() + table_.size() * sizeof(glm::vec4); }
 
  private:
   // A part that lies wholly on one side of s0, wholly on one side of s1.

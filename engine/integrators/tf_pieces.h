@@ -104,6 +104,14 @@ class TfPieces {
     std::array<std::vector<double>, 4> low, delta;  // red, green, blue, extinction
   };
   const SampleTable& sampleTable() const { return table_; }
+  std::size_t bytes() const {
+    std::size_t total = scalars_.size() * sizeof(double) + samples_.size() * sizeof(TfSample) +
+                        (table_.base.size() + table_.inverseWidth.size()) * sizeof(double);
+    for (int c = 0; c < 4; ++c) {
+      total += (table_.low[c].size() + table_.delta[c].size()) * sizeof(double);
+    }
+    return total;
+  }
   TfPoint point(double s) const {
     TfPoint p;
     p.scalar = s;

@@ -214,4 +214,16 @@ BricksSetup makeBricksSetup(BrickGrid grid, const TransferFunction& tf,
   return setup;
 }
 
+std::size_t bricksSetupBytes(const BricksSetup& setup) {
+  const FloatTransfer& t = setup.transfer;
+  std::size_t bytes = setup.empty.size() + setup.grid.bricks.size() * sizeof(Brick) +
+                      t.bins.size() * sizeof(int) + t.starts.size() * sizeof(float);
+  for (const auto* table :
+       {&t.baseR, &t.baseG, &t.baseB, &t.baseA, &t.slopeR, &t.slopeG, &t.slopeB, &t.slopeA}) {
+    bytes += table->size() * sizeof(float);
+  }
+  for (const Brick& brick : setup.grid.bricks) bytes += brick.voxels.size() * sizeof(float);
+  return bytes;
+}
+
 }  // namespace vf::detail

@@ -89,6 +89,8 @@ class BricksRenderer final : public Renderer {
   BricksRenderer(detail::BricksSetup setup, BlendSchedule blend)
       : setup_(std::move(setup)), blend_(blend) {}
 
+  std::size_t setupBytes() const override { return detail::bricksSetupBytes(setup_); }
+
   Image renderFrame(const View& view, RunStats& stats) const override {
     return detail::renderBricksFrame(setup_, view, blend_, stats);
   }

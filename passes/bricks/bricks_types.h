@@ -191,6 +191,9 @@ BricksSetup makeBricksSetup(const Volume& volume, const TransferFunction& tf,
 // The same for a grid already built (layoutBricks + fillBricks); a brick without voxels is empty.
 BricksSetup makeBricksSetup(BrickGrid grid, const TransferFunction& tf,
                             const BrickOptions& options);
+// Bytes the setup holds: every brick's voxels (with halos), the per-brick flags and the float
+// transfer tables.
+std::size_t bricksSetupBytes(const BricksSetup& setup);
 
 // One ray's sample lattice, a function of the pixel only (never of the bricking): samples at
 // t_k = t0 + k * dt for k = 0 .. count - 1 (the t_k < t1), where [t0, t1) is the ray's interval in

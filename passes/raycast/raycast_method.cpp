@@ -19,6 +19,11 @@ class RaycastRenderer final : public Renderer {
                   const RaycastOptions& options)
       : scene_(std::move(scene)), tiles_(tiles), options_(options) {}
 
+  std::size_t setupBytes() const override {
+    return scene_->faces->bytes() + scene_->faceRecords.size() * sizeof(detail::FaceRecord) +
+           scene_->integrator->bytes();
+  }
+
   Image renderFrame(const View& view, RunStats& stats) const override {
     const Stopwatch frameWatch;
     Image image(view.widthPx(), view.heightPx());

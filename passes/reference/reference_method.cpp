@@ -100,6 +100,11 @@ class ReferenceRenderer final : public Renderer {
     return image;
   }
 
+  // The double-precision copies of positions and scalars (the view's cell bins are per frame).
+  std::size_t setupBytes() const override {
+    return mesh_.positions.size() * sizeof(glm::dvec3) + mesh_.scalars.size() * sizeof(double);
+  }
+
  private:
   SceneData data_;
   detail::ReferenceMesh mesh_;

@@ -155,6 +155,9 @@ class VolumeReferenceRenderer final : public Renderer {
     return image;
   }
 
+  // It samples the volume in place; only the transfer function's breakpoints are its own.
+  std::size_t setupBytes() const override { return breaks_.size() * sizeof(double); }
+
  private:
   // The field at a point of the closed cell (i, j, k), trilinear from its corners.
   double trilinear(const double corner[8], const glm::dvec3& local) const {

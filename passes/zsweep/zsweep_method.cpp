@@ -97,9 +97,7 @@ class ZSweepRenderer final : public Renderer {
     if (part != nullptr) clipBox_ = part->box;
     if (!data_.mesh) throw UsageError("method 'zsweep' renders tetrahedral meshes");
     if (!data_.topology) {
-      const Stopwatch watch;
-      data_.topology = std::make_shared<const MeshTopology>(buildTopology(*data_.mesh));
-      setupStats.add("topology", watch.seconds());
+      throw UsageError("method 'zsweep' needs the mesh's topology (meshSceneData builds it)");
     }
     if (data_.scalars == nullptr) data_.scalars = &data_.mesh->field("");
     if (data_.scalars->values.size() != data_.mesh->vertexCount()) {
@@ -134,6 +132,11 @@ class ZSweepRenderer final : public Renderer {
     setupStats.count("faces_left_out_transparent",
                      std::count_if(walkFaceCells_.begin(), walkFaceCells_.end(),
                                    [](const std::array<int32_t, 2>& c) { return c[0] < 0; }));
+  }
+
+  std::size_t setupBytes() const override {
+    return index_->stats().bytes + integrator_->bytes() +
+           walkFaceCells_.size() * sizeof(walkFaceCells_[0]) + walkLeftOut_.size();
   }
 
   Image renderFrame(const View& view, RunStats& stats) const override {

@@ -1,4 +1,4 @@
-// Hostile input (issue 8): every reader refuses sizes its file cannot hold before allocating them,
+// Hostile input: every reader refuses sizes its file cannot hold before allocating them,
 // `--max-memory` is honoured by loading and rendering with a clear error, and a failed render
 // leaves no partial file and clobbers nothing.
 #include <gtest/gtest.h>
@@ -19,6 +19,7 @@
 #include "engine/render_options.h"
 #include "engine/scene.h"
 #include "engine/stats.h"
+#include "passes/render_methods.h"
 #include "tests/support/test_support.h"
 
 namespace vf {
@@ -158,7 +159,7 @@ TEST(HostileInput, MaxMemoryRefusesTheMeshBeforeItsTopologyIsBuilt) {
   Scene scene = builtInScene();
   scene.render.maxMemoryBytes = std::size_t{1} << 20;
   try {
-    loadBuiltInData(scene);
+    loadBuiltInData(scene, scene.render.maxMemoryBytes);
     ADD_FAILURE() << "loaded past the limit";
   } catch (const DataError& e) {
     EXPECT_NE(std::string(e.what()).find("<built-in> (mesh and topology): needs about"),
@@ -168,7 +169,7 @@ TEST(HostileInput, MaxMemoryRefusesTheMeshBeforeItsTopologyIsBuilt) {
         << e.what();
   }
   scene.render.maxMemoryBytes = std::size_t{1} << 30;
-  EXPECT_NO_THROW(loadBuiltInData(scene));
+  EXPECT_NO_THROW(loadBuiltInData(scene, scene.render.maxMemoryBytes));
 }
 
 TEST(HostileInput, MaxMemoryRefusesAFileLargerThanTheLimitBeforeReadingIt) {
@@ -178,7 +179,7 @@ TEST(HostileInput, MaxMemoryRefusesAFileLargerThanTheLimitBeforeReadingIt) {
   const Scene scene = parseSceneFile(dir / "scene.json");
   EXPECT_EQ(scene.render.maxMemoryBytes, 2048u);
   try {
-    loadSceneData(scene);
+    loadSceneData(scene, scene.render.maxMemoryBytes);
     ADD_FAILURE() << "read a file larger than the limit";
   } catch (const DataError& e) {
     EXPECT_NE(std::string(e.what()).find("box.off: needs about"), std::string::npos) << e.what();
@@ -198,6 +199,39 @@ TEST(HostileInput, MaxMemoryRefusesTheRenderThroughTheCommand) {
   r = test::runVolflow("render --size 32x32 --max-memory 2G -o " + out.string());
   EXPECT_EQ(r.exitCode, 0) << r.output;
   EXPECT_TRUE(fs::exists(out));
+}
+
+// The footprint --max-memory is checked against counts what each renderer's setup holds by name
+// (index, integrator tables, bricks), beside the data and the frames' images.
+TEST(HostileInput, RenderFootprintCountsEverySetupStructure) {
+  const Scene scene = builtInScene();
+  const SceneData data = loadBuiltInData(scene, 0);
+  const std::size_t dataBytes = data.mesh->bytes() + data.topology->bytes();
+  RenderOptions exact;
+  exact.method = MethodKind::ZSweep;
+  RunStats exactStats;
+  const auto zsweep = makeRenderer(data, exact, exactStats);
+  EXPECT_GE(zsweep->setupBytes(), static_cast<std::size_t>(exactStats.counts.at("index_bytes")));
+  EXPECT_EQ(renderFootprintBytes(data, *zsweep, 2, 100, 50),
+            dataBytes + zsweep->setupBytes() + 2 * 100 * 50 * 16);
+
+  RenderOptions table = exact;
+  table.integrator.kind = IntegratorKind::Preintegrated;
+  table.integrator.preintegratedTableSize = 32;
+  RunStats tableStats;
+  const auto preintegrated = makeRenderer(data, table, tableStats);
+  // The 32^3 table of float RGBA on top of the same index.
+  EXPECT_GE(preintegrated->setupBytes(), zsweep->setupBytes() + 32 * 32 * 32 * 16);
+
+  const SceneData volume = volumeSceneData(makeRampVolume(glm::ivec3(20)), scene, 0);
+  RenderOptions bricks;
+  bricks.method = MethodKind::Bricks;
+  RunStats bricksStats;
+  const auto cast = makeRenderer(volume, bricks, bricksStats);
+  // Every brick holds its voxels and a halo: at least the volume again.
+  EXPECT_GE(cast->setupBytes(), volume.volume->bytes());
+  EXPECT_EQ(renderFootprintBytes(volume, *cast, 1, 8, 8),
+            volume.volume->bytes() + cast->setupBytes() + 8 * 8 * 16);
 }
 
 TEST(HostileInput, FailedRenderLeavesExistingOutputUntouchedAndNoTemporaries) {

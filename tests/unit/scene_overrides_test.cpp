@@ -102,7 +102,7 @@ TEST(SceneOverrides, PresetTransferFunctionsSpanTheFieldsRange) {
       "scene.json", "/data");
   ASSERT_TRUE(scene.transferFunctionRecipe.colorMap);
   EXPECT_TRUE(scene.transferFunctionRecipe.opacityRamp);
-  const SceneData data = meshSceneData(makeSpxStyleMesh(), scene);
+  const SceneData data = meshSceneData(makeSpxStyleMesh(), scene, 0);
   const auto& values = data.scalars->values;
   const double lo = *std::min_element(values.begin(), values.end());
   const double hi = *std::max_element(values.begin(), values.end());
@@ -120,7 +120,7 @@ TEST(SceneOverrides, PresetTransferFunctionsSpanTheFieldsRange) {
   SceneOverrides o;
   o.opacity = "0:0.5,10:0.25";
   applyTransferFunctionOverrides(ranged, o);
-  const TransferFunction tf2 = meshSceneData(makeSpxStyleMesh(), ranged).transferFunction;
+  const TransferFunction tf2 = meshSceneData(makeSpxStyleMesh(), ranged, 0).transferFunction;
   expectNear(tf2.color(2.5), glm::dvec3(0.25), 1e-9);
   EXPECT_DOUBLE_EQ(tf2.opacity(5.0), 0.375);
   EXPECT_DOUBLE_EQ(tf2.unitDistance(), 3.0);

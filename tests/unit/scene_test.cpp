@@ -216,7 +216,7 @@ TEST(SceneLoader, BuiltInSceneIsComplete) {
   ASSERT_TRUE(scene.camera.has_value());
   EXPECT_NO_THROW(validateCamera(*scene.camera, "<built-in>"));
   ASSERT_TRUE(scene.transferFunction.has_value());
-  const SceneData data = loadBuiltInData(scene);
+  const SceneData data = loadBuiltInData(scene, scene.render.maxMemoryBytes);
   ASSERT_TRUE(data.mesh && data.topology && data.scalars);
   EXPECT_EQ(data.topology->cellFaces.size(), data.mesh->tetCount());
   EXPECT_EQ(data.scalars, &data.mesh->fields.front());
@@ -233,7 +233,7 @@ TEST(SceneLoader, MeshFileWithDefaultsAndBadField) {
   const TetMesh box = makeBoxMesh({0, 0, 0}, {3, 4, 12}, {1, 1, 2}, 6, 2.0, {0, 0, 1});
   writeOffMesh(box, dir / "box.off");
   const Scene scene = parseSceneText(R"({"mesh": "box.off"})", "s.json", dir);
-  const SceneData data = loadSceneData(scene);
+  const SceneData data = loadSceneData(scene, scene.render.maxMemoryBytes);
   ASSERT_TRUE(data.mesh);
   EXPECT_EQ(data.bounds.hi, glm::dvec3(3, 4, 12));
   // Default transfer function over the field's range [2, 14]; unit distance 1/25 of the
@@ -247,7 +247,7 @@ TEST(SceneLoader, MeshFileWithDefaultsAndBadField) {
 
   const Scene wrongField = parseSceneText(R"({"mesh": "box.off", "field": "rho"})", "s.json", dir);
   try {
-    loadSceneData(wrongField);
+    loadSceneData(wrongField, wrongField.render.maxMemoryBytes);
     ADD_FAILURE() << "a missing field loaded";
   } catch (const DataError& e) {
     EXPECT_NE(std::string(e.what()).find("s.json: key 'field': no field named 'rho'"),
@@ -255,7 +255,7 @@ TEST(SceneLoader, MeshFileWithDefaultsAndBadField) {
         << e.what();
   }
   const Scene missing = parseSceneText(R"({"mesh": "nope.off"})", "s.json", dir);
-  EXPECT_THROW(loadSceneData(missing), DataError);
+  EXPECT_THROW(loadSceneData(missing, missing.render.maxMemoryBytes), DataError);
 }
 
 }  // namespace

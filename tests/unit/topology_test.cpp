@@ -68,18 +68,6 @@ void expectConsistent(const TetMesh& mesh, const MeshTopology& topo) {
   }
   EXPECT_EQ(topo.boundaryFaceCount, boundary);
   EXPECT_EQ(topo.nonManifoldFaceCount, nonManifold);
-  ASSERT_EQ(topo.useSetOffsets.size(), mesh.vertexCount() + 1);
-  EXPECT_EQ(topo.useSetOffsets.front(), 0);
-  ASSERT_EQ(static_cast<std::size_t>(topo.useSetOffsets.back()), topo.useSetFaces.size());
-  std::vector<std::vector<int32_t>> expected(mesh.vertexCount());
-  for (std::size_t f = 0; f < topo.faces.size(); ++f) {
-    for (int32_t v : topo.faces[f]) expected[v].push_back(static_cast<int32_t>(f));
-  }
-  for (std::size_t v = 0; v < mesh.vertexCount(); ++v) {
-    const std::vector<int32_t> got(topo.useSetFaces.begin() + topo.useSetOffsets[v],
-                                   topo.useSetFaces.begin() + topo.useSetOffsets[v + 1]);
-    EXPECT_EQ(got, expected[v]) << "use set of vertex " << v;
-  }
 }
 
 TEST(Topology, SingleTet) {
@@ -128,7 +116,8 @@ TEST(Topology, EmptyMesh) {
   TetMesh mesh = meshOf({{0, 0, 0}}, {});
   const MeshTopology topo = buildTopology(mesh);
   EXPECT_TRUE(topo.faces.empty());
-  EXPECT_EQ(topo.useSetOffsets, (std::vector<int32_t>{0, 0}));
+  EXPECT_TRUE(topo.cellFaces.empty());
+  EXPECT_EQ(topo.bytes(), 0u);
 }
 
 TEST(Topology, IndexOutOfRangeIsADataError) {
@@ -175,7 +164,12 @@ TEST(Topology, IndependentOfOrientationAndThreadCount) {
   const MeshTopology base = buildTopology(box);
   EXPECT_EQ(base.faces, reference.faces);
   EXPECT_EQ(base.faceCells, reference.faceCells);
-  EXPECT_EQ(base.useSetFaces, reference.useSetFaces);
+  // A cell's faces are listed by local vertex, which the flip reorders: compare them as sets.
+  auto sortedCellFaces = [](MeshTopology topo) {
+    for (auto& faces : topo.cellFaces) std::sort(faces.begin(), faces.end());
+    return topo.cellFaces;
+  };
+  EXPECT_EQ(sortedCellFaces(base), sortedCellFaces(reference));
 
   std::vector<MeshTopology> results;
   for (int threads : {1, 2, 4}) {
@@ -187,8 +181,6 @@ TEST(Topology, IndependentOfOrientationAndThreadCount) {
     EXPECT_EQ(results[i].faces, results[0].faces);
     EXPECT_EQ(results[i].faceCells, results[0].faceCells);
     EXPECT_EQ(results[i].cellFaces, results[0].cellFaces);
-    EXPECT_EQ(results[i].useSetOffsets, results[0].useSetOffsets);
-    EXPECT_EQ(results[i].useSetFaces, results[0].useSetFaces);
   }
   std::set<TriFace> mapped;
   for (TriFace f : reference.faces) {
@@ -218,18 +210,15 @@ TEST(Topology, LargeMeshIsConsistentAndIndependentOfThreadCount) {
   EXPECT_EQ(one.faces, two.faces);
   EXPECT_EQ(one.faceCells, two.faceCells);
   EXPECT_EQ(one.cellFaces, two.cellFaces);
-  EXPECT_EQ(one.useSetOffsets, two.useSetOffsets);
-  EXPECT_EQ(one.useSetFaces, two.useSetFaces);
 }
 
 TEST(Topology, BytesCountsEveryArray) {
   const TetMesh mesh = makeBoxMesh({0, 0, 0}, {1, 1, 1}, {2, 2, 2}, 6, 0.0, {0, 0, 0});
   const MeshTopology topo = buildTopology(mesh);
-  const std::size_t expected = topo.faces.size() * 12 + topo.faceCells.size() * 8 +
-                               topo.cellFaces.size() * 16 + topo.useSetOffsets.size() * 4 +
-                               topo.useSetFaces.size() * 4;
+  const std::size_t expected =
+      topo.faces.size() * 12 + topo.faceCells.size() * 8 + topo.cellFaces.size() * 16;
   EXPECT_EQ(topo.bytes(), expected);
-  EXPECT_EQ(topo.useSetFaces.size(), 3 * topo.faces.size());
+  EXPECT_EQ(topo.cellFaces.size(), mesh.tetCount());
 }
 
 }  // namespace
