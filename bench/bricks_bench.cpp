@@ -1,4 +1,4 @@
-// Micro-benchmarks of the bricks method's two hot passes (issue 6), on 2 threads:
+// Micro-benchmarks of the bricks method's two hot passes, on 2 threads:
 //  - casting throughput in samples per second: a 256^3 procedural volume (Marschner-Lobb) at
 //    1024^2, step 1 voxel, with and without empty-brick skipping;
 //  - pipeline blending of a 1024^2 frame through 8 and 64 stages against a memcpy of the same bytes

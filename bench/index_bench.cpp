@@ -1,4 +1,4 @@
-// Spatial indexes compared (issue 5): octree, Embree BVH (low, medium, high quality) and the
+// Spatial indexes compared: octree, Embree BVH (low, medium, high quality) and the
 // brute-force `none`, on SPX (../shared/data/real/spx/spx.off, else the built-in SPX-style mesh),
 // SPX x8, SPX x64, Blunt Fin and the Oxygen Post (when ../shared/data/real holds them).
 //  - build/<mesh>/<index>: index build; counters bytes, nodes, depth, leaves.

@@ -1,5 +1,5 @@
 // Loading SPX3 (the real SPX subdivided three times: 6,623,232 tets) from .vtu and building its
-// faces and use sets (issue 2: target <= 3 s on 2 cores, <= 100 bytes per tet).
+// faces and cell incidence (target <= 3 s on 2 cores, <= 100 bytes per tet).
 //  - BM_LoadVtu: readVtuMesh alone;
 //  - BM_BuildTopology: buildTopology on the loaded mesh;
 //  - BM_LoadAndBuild: both, the figure the target is about;

@@ -406,7 +406,7 @@ def table1(ok, records):
 
 def peers_table(ok):
     """Each VTK peer beside the fastest of our runs on the same scene and size whose error is equal
-    or lower (issue 6/7: faster at equal or lower error)."""
+    or lower (the claim is: faster at equal or lower error)."""
     peers = [r for r in ok if str(params(r).get("method", "")).startswith("vtk-") and r.get("accuracy")]
     if not peers:
         return None

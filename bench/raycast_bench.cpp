@@ -1,4 +1,4 @@
-// Frame time of `--method raycast` (issue 3's target: SPX subdivided twice, 827,904 tets, at 512^2
+// Frame time of `--method raycast` (target: SPX subdivided twice, 827,904 tets, at 512^2
 // in <= 0.58 s on 2 cores, 5x VTK's Bunyk ray caster), framed camera, the scene loader's default
 // transfer function (unit distance a tenth of the diagonal):
 //  - SPX (../shared/data/real/spx/spx.off, else the built-in SPX-style mesh) at 512^2,

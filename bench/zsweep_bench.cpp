@@ -1,4 +1,4 @@
-// Frame time of the tile-parallel ZSWEEP (issue 4's targets), exact integrator, framed camera:
+// Frame time of the tile-parallel ZSWEEP, exact integrator, framed camera:
 //  - SPX (../shared/data/real/spx/spx.off, else the built-in SPX-style mesh) at 512^2 and 1024^2,
 //  - SPX subdivided twice (x64 cells) at 512^2 and 1024^2, SPX subdivided three times at 1024^2,
 // on 1 and 2 threads, tiled 16x16 (the paper's default) and untiled (1x1), with the loader's

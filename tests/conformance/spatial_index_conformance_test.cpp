@@ -305,14 +305,20 @@ TEST_P(SpatialIndexConformance, RealSpx) {
 }
 
 TEST_P(SpatialIndexConformance, RealBluntFin) {
-  // Embree's spatial-split builder calls back per face and bin at every level: seconds on Blunt
-  // Fin's 381K faces (bench/index_bench.cpp), too slow for this file; RealSpx covers it.
-  if (GetParam().quality != nullptr && std::string(GetParam().quality) == "high") {
-    GTEST_SKIP() << "bvh high on Blunt Fin is measured in bench/index_bench.cpp, not tested here";
-  }
   VF_REAL_DATA_OR_SKIP(xyz, "bluntfin/bluntfinxyz.bin");
   VF_REAL_DATA_OR_SKIP(q, "bluntfin/bluntfinq.bin");
   const LoadedMesh& fin = realMesh("bluntfin", [&] { return readPlot3dMesh(xyz, q, ""); });
+  if (GetParam().quality != nullptr && std::string(GetParam().quality) == "high") {
+    // Embree's spatial-split builder calls back per face and bin at every level: seconds on the
+    // whole mesh's 381K faces. The first eighth of the cells (PLOT3D order: a contiguous block of
+    // the grid, with the fin's curved wall) keeps the test short and the builder on real faces.
+    TetMesh part;
+    part.positions = fin.mesh.positions;
+    part.fields = fin.mesh.fields;
+    part.tets.assign(fin.mesh.tets.begin(), fin.mesh.tets.begin() + fin.mesh.tets.size() / 8);
+    checkFromCameras(part, 9, 1, {{8, 8, 0}}, 64, 64);
+    return;
+  }
   checkFromCameras(fin.mesh, fin.topology, 9, 1, {{8, 8, 0}}, 64, 64);
 }
 

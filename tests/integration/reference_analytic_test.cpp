@@ -1,4 +1,4 @@
-// The reference renderer against closed forms on tetrahedralized boxes (issue 3, "Analytic" and
+// The reference renderer against closed forms on tetrahedralized boxes("Analytic" and
 // "Ties"): every expected pixel is computed from the ray itself, not from a stored image.
 #include <gtest/gtest.h>
 

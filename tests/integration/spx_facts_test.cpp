@@ -1,4 +1,4 @@
-// The facts issue 2 asks for on the real SPX mesh (../shared/data/real/spx/SOURCE.md).
+// Facts of the real SPX mesh: counts, bounds, quality (../shared/data/real/spx/SOURCE.md).
 #include <algorithm>
 #include <cmath>
 

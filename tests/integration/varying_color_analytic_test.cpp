@@ -163,7 +163,7 @@ Image render(const SceneData& data, const RenderOptions& options, const Camera& 
 }
 
 // Float compositing over the ~20 segments per ray and float scalars (1e-7 relative) keep the
-// mesh methods near 1e-6; 1e-5 is the bound of issue 22.
+// mesh methods near 1e-6; the bound asserted is 1e-5.
 constexpr double kMeshTolerance = 1e-5;
 
 class VaryingColorMesh : public ::testing::TestWithParam<MethodKind> {};

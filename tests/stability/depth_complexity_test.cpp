@@ -1,4 +1,4 @@
-// A million tiny tets in one pixel (issue 8): a column of tiny cubes, thinner than a twentieth of
+// A million tiny tets in one pixel: a column of tiny cubes, thinner than a twentieth of
 // a pixel and split into 5 tets each, along the ray of one pixel. Every method must give the
 // closed form there, nothing elsewhere, and ZSWEEP's pixel lists must not grow with the count.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Every mesh method on hostile content (issue 8): extreme transfer functions, NaN/Inf scalars,
+// Every mesh method on hostile content: extreme transfer functions, NaN/Inf scalars,
 // degenerate cells, and thousands of layers along one ray with bounded pixel lists.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Mesh diagnostics (issue 8): every defect built in code with its count computed, the
+// Mesh diagnostics: every defect built in code with its count computed, the
 // `volflow info` report of them, and the real SPX file.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Every mesh method on the geometric cases built to break renderers (issue 8): ties, edge-on
+// Every mesh method on the geometric cases built to break renderers: ties, edge-on
 // faces, sub-pixel and huge cells, and extreme cameras. The meshes are tetrahedralized boxes with
 // a constant scalar, so every pixel is 1 - exp(-tau L) with L the ray's chord through the box.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Overlapping cells (issue 8): two tetrahedralized boxes that interpenetrate, in one mesh with no
+// Overlapping cells: two tetrahedralized boxes that interpenetrate, in one mesh with no
 // shared face. The defined result is that every cell contributes its own chord, as if the
 // overlapping parts were separate media whose extinctions add: for a constant transfer function
 // alpha = 1 - exp(-tau (L_a + L_b)) with L_a and L_b the ray's chords through the two boxes.

@@ -1,5 +1,5 @@
 // The volume methods (bricks with one and several bricks, the volume reference) on hostile cases
-// (issue 8): extreme cameras and scales, flat and tiny volumes, extreme transfer functions and
+//: extreme cameras and scales, flat and tiny volumes, extreme transfer functions and
 // NaN/Inf voxels. A constant volume of slab opacity a per unit distance d gives
 // alpha = 1 - (1 - a)^(L / d) for a ray of length L inside its bounds.
 #include <gtest/gtest.h>
