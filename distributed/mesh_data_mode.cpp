@@ -10,6 +10,7 @@
 
 #include <glm/common.hpp>
 
+#include "datasets/generators.h"
 #include "datasets/mesh_io.h"
 #include "datasets/scene_loader.h"
 #include "distributed/compositor.h"
@@ -233,7 +234,7 @@ TetMesh loadMeshShare(const Communicator& comm, const Scene& scene, bool builtIn
     share = joinPieces(std::move(mine));
   } else if (comm.rank() == 0) {
     if (builtInScene) {
-      share = *loadBuiltInData(scene).mesh;
+      share = makeSpxStyleMesh();  // the built-in scene's mesh (datasets/scene_loader.cpp)
     } else {
       std::error_code error;
       const std::uintmax_t size = std::filesystem::file_size(scene.meshPath, error);
