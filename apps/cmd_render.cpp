@@ -160,6 +160,10 @@ void runRenderOnRanks(const RenderArgs& args, const Scene& scene, const RenderOp
   request.agreement = sceneText + "\n" + optionsJson(options).dump() + "\n" +
                       std::to_string(scene.widthPx) + "x" + std::to_string(scene.heightPx) + " " +
                       std::to_string(args.frames) + " " + std::to_string(args.orbitDeg);
+  // As apps/main.cpp reports a RankFailure, in one write.
+  request.reportFailure = [](const std::string& message) {
+    std::cerr << ("volflow: error: " + message + "\n") << std::flush;
+  };
   const int frames = args.frames;
   request.cameras = [&](const Camera& camera) {
     std::vector<Camera> cameras;

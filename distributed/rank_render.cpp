@@ -170,8 +170,13 @@ void renderOnRanks(const RankRequest& request,
     runPhase(comm, "write", [&] {
       if (me == 0) writeOnRoot(result);
     });
-  } catch (const RankFailure&) {
-    throw;
+  } catch (const RankFailure& e) {
+    // Every rank has the same failure. Rank 0 reports it before any rank ends: the launcher ends
+    // the whole job as soon as one rank exits non-zero, which could cut rank 0 off before it
+    // prints. The others wait for it here.
+    if (e.reportHere() && request.reportFailure) request.reportFailure(e.what());
+    allGather(comm, Bytes());
+    throw RankFailure(e.what(), e.reportHere() && !request.reportFailure, e.usageError());
   } catch (const std::exception& e) {
     // Outside a checked phase (an exchange): the other ranks may wait on this one forever.
     runtime->abort(

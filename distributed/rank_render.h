@@ -41,6 +41,9 @@ struct RankRequest {
   std::string agreement;
   // The frames' cameras from the scene's camera.
   std::function<std::vector<Camera>(const Camera&)> cameras;
+  // Prints a failure of the ranks (on rank 0, while every rank still runs); when set, the
+  // RankFailure that renderOnRanks throws afterwards is not to be reported again.
+  std::function<void(const std::string&)> reportFailure;
 };
 
 // On rank 0 after every frame has been assembled.
