@@ -94,8 +94,8 @@ TEST(CliPvtu, APvtuRendersAsItsSingleFileOnOneNode) {
   const TetMesh mesh = makeSpxStyleMesh();
   writeVtuMesh(mesh, dir / "spx.vtu");
   writePvtuMesh(mesh, dir / "spx.pvtu", PvtuWriteOptions{4, true});
-  auto r = runVolflow("render " + quoted(dir / "spx.vtu") + " --size 48x40 -o " +
-                      quoted(dir / "a.exr"));
+  auto r =
+      runVolflow("render " + quoted(dir / "spx.vtu") + " --size 48x40 -o " + quoted(dir / "a.exr"));
   ASSERT_EQ(r.exitCode, 0) << r.output;
   r = runVolflow("render " + quoted(dir / "spx.pvtu") + " --size 48x40 -o " +
                  quoted(dir / "b.exr"));
