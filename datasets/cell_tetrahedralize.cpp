@@ -209,38 +209,21 @@ void appendHexahedron(const int32_t* ids, std::vector<Tet>& out) {
     rotate();
     through6(flags);
   }
-  switch (count) {
-    case 0:  // no diagonal through 6: a central tet and four corner tets
-      appendTet(out, v, 0, 2, 5, 7);
-      appendTet(out, v, 1, 0, 2, 5);
-      appendTet(out, v, 3, 0, 2, 7);
-      appendTet(out, v, 4, 0, 5, 7);
-      appendTet(out, v, 6, 2, 5, 7);
-      return;
-    case 1:  // top through 6: two prisms on the plane 0-2-6-4, each split about the diagonal 0-6
-      appendTet(out, v, 0, 1, 2, 5);
-      appendTet(out, v, 0, 2, 6, 5);
-      appendTet(out, v, 0, 6, 4, 5);
-      appendTet(out, v, 0, 2, 3, 7);
-      appendTet(out, v, 0, 2, 6, 7);
-      appendTet(out, v, 0, 6, 4, 7);
-      return;
-    case 2:  // top and right through 6
-      appendTet(out, v, 0, 4, 5, 6);
-      appendTet(out, v, 0, 1, 2, 6);
-      appendTet(out, v, 0, 1, 6, 5);
-      appendTet(out, v, 0, 2, 3, 7);
-      appendTet(out, v, 0, 2, 6, 7);
-      appendTet(out, v, 0, 6, 4, 7);
-      return;
-    default:  // all three through 6: six tets around the diagonal 0-6
-      appendTet(out, v, 0, 6, 1, 2);
-      appendTet(out, v, 0, 6, 2, 3);
-      appendTet(out, v, 0, 6, 3, 7);
-      appendTet(out, v, 0, 6, 7, 4);
-      appendTet(out, v, 0, 6, 4, 5);
-      appendTet(out, v, 0, 6, 5, 1);
-      return;
+  // The tets of each case (by how many of those faces split through 6), as corner indices;
+  // case 0 has five tets, the others six.
+  using Split = std::array<std::array<int, 4>, 6>;
+  static constexpr std::array<Split, 4> kSplits = {{
+      // no diagonal through 6: a central tet and four corner tets
+      {{{0, 2, 5, 7}, {1, 0, 2, 5}, {3, 0, 2, 7}, {4, 0, 5, 7}, {6, 2, 5, 7}, {-1, 0, 0, 0}}},
+      // top through 6: two prisms on the plane 0-2-6-4, each split about the diagonal 0-6
+      {{{0, 1, 2, 5}, {0, 2, 6, 5}, {0, 6, 4, 5}, {0, 2, 3, 7}, {0, 2, 6, 7}, {0, 6, 4, 7}}},
+      // top and right through 6
+      {{{0, 4, 5, 6}, {0, 1, 2, 6}, {0, 1, 6, 5}, {0, 2, 3, 7}, {0, 2, 6, 7}, {0, 6, 4, 7}}},
+      // all three through 6: six tets around the diagonal 0-6
+      {{{0, 6, 1, 2}, {0, 6, 2, 3}, {0, 6, 3, 7}, {0, 6, 7, 4}, {0, 6, 4, 5}, {0, 6, 5, 1}}},
+  }};
+  for (const auto& tet : kSplits[static_cast<std::size_t>(count)]) {
+    if (tet[0] >= 0) appendTet(out, v, tet[0], tet[1], tet[2], tet[3]);
   }
 }
 

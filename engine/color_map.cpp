@@ -5,10 +5,8 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <fstream>
 #include <functional>
 #include <numbers>
-#include <sstream>
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
@@ -434,15 +432,7 @@ ColorMap parseColorMapText(std::string_view json, const std::string& sourceName,
 }
 
 ColorMap readColorMapFile(const std::filesystem::path& path, const std::string& name) {
-  if (std::filesystem::is_directory(path)) {
-    throw DataError(path.string() + ": is a folder, not a colour map file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw DataError(path.string() + ": cannot open the colour map file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw DataError(path.string() + ": cannot read the colour map file");
-  return parseColorMapText(text.str(), path.string(), name);
+  return parseColorMapText(readJsonFileText(path, "colour map"), path.string(), name);
 }
 
 }  // namespace vf

@@ -1,6 +1,8 @@
 #include "engine/json_text.h"
 
 #include <algorithm>
+#include <fstream>
+#include <sstream>
 
 #include "engine/error.h"
 
@@ -37,6 +39,18 @@ void throwInvalidJson(std::string_view text, const std::string& sourceName, std:
   }
   const auto column = static_cast<long long>(byteOffset - lineStart) + 1;
   throwAtLine(sourceName, line, "column " + std::to_string(column) + ": invalid JSON: " + detail);
+}
+
+std::string readJsonFileText(const std::filesystem::path& path, const std::string& what) {
+  if (std::filesystem::is_directory(path)) {
+    throw DataError(path.string() + ": is a folder, not a " + what + " file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw DataError(path.string() + ": cannot open the " + what + " file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw DataError(path.string() + ": cannot read the " + what + " file");
+  return text.str();
 }
 
 }  // namespace vf

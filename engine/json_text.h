@@ -1,6 +1,7 @@
 #pragma once
 // JSON text parsed into nlohmann's tree, with every way the parser can fail (syntax, numbers
 // beyond double's range) reported as a DataError naming the file, line and column.
+#include <filesystem>
 #include <string>
 #include <string_view>
 
@@ -12,6 +13,10 @@ namespace vf {
 // none (then the offending token quoted in `why` is looked up in the text).
 [[noreturn]] void throwInvalidJson(std::string_view text, const std::string& sourceName,
                                    std::size_t byteOffset, const std::string& why);
+
+// The whole text of a JSON file on disk; `what` ("scene", "colour map") names it in the errors for
+// a folder, a file that cannot be opened and a failed read.
+std::string readJsonFileText(const std::filesystem::path& path, const std::string& what);
 
 template <class JsonType = nlohmann::json>
 JsonType parseJsonText(std::string_view text, const std::string& sourceName,

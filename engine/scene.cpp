@@ -4,9 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <initializer_list>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -299,14 +297,7 @@ Scene parseSceneText(std::string_view json, const std::string& sourceName,
 }
 
 Scene parseSceneFile(const std::filesystem::path& path) {
-  if (std::filesystem::is_directory(path))
-    throw DataError(path.string() + ": is a folder, not a scene file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw DataError(path.string() + ": cannot open the scene file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw DataError(path.string() + ": cannot read the scene file");
-  return parseSceneText(text.str(), path.string(), path.parent_path());
+  return parseSceneText(readJsonFileText(path, "scene"), path.string(), path.parent_path());
 }
 
 }  // namespace vf
