@@ -31,6 +31,7 @@
 #include "engine/renderer.h"
 #include "engine/scene.h"
 #include "engine/stats.h"
+#include "engine/stats_json.h"
 #include "engine/threads.h"
 #include "passes/render_methods.h"
 
@@ -82,16 +83,6 @@ std::filesystem::path framePath(const std::filesystem::path& output, int frame, 
   char index[16];
   std::snprintf(index, sizeof index, "_%04d", frame);
   return output.parent_path() / (output.stem().string() + index + output.extension().string());
-}
-
-Json statsJson(const RunStats& s) {
-  Json j;
-  j["seconds"] = s.seconds;
-  j["counts"] = s.counts;
-  j["values"] = s.values;
-  j["thread_busy_seconds"] = s.threadBusySeconds;
-  j["load_imbalance"] = s.loadImbalance();
-  return j;
 }
 
 // Every option of the table, set or default, with its JSON type.
@@ -192,10 +183,10 @@ void runRenderOnRanks(const RenderArgs& args, const Scene& scene, const RenderOp
       j["ranks"] = result.ranks;
       if (result.tets > 0) j["data"] = {{"tets", result.tets}};
       if (result.voxels > 0) j["data"] = {{"voxels", result.voxels}};
-      j["setup"] = statsJson(result.setupStats);
+      j["setup"] = runStatsJson(result.setupStats);
       Json frameList = Json::array();
       for (int f = 0; f < frames; ++f) {
-        Json fj = statsJson(result.frameStats[static_cast<std::size_t>(f)]);
+        Json fj = runStatsJson(result.frameStats[static_cast<std::size_t>(f)]);
         fj["file"] = framePath(output, f, frames).string();
         fj["render_seconds"] = result.frameSeconds[static_cast<std::size_t>(f)];
         frameList.push_back(fj);
@@ -369,11 +360,11 @@ void runRender(const RenderArgs& args) {
   } else if (data.volume) {
     j["data"] = {{"voxels", data.volume->voxels.size()}};
   }
-  j["setup"] = statsJson(setupStats);
+  j["setup"] = runStatsJson(setupStats);
   j["setup"]["seconds_total"] = setupSeconds;
   Json frameList = Json::array();
   for (int f = 0; f < frames; ++f) {
-    Json fj = statsJson(frameStats[f]);
+    Json fj = runStatsJson(frameStats[f]);
     fj["file"] = framePath(output, f, frames).string();
     fj["render_seconds"] = renderSeconds[f];
     fj["write_seconds"] = writeSeconds[f];
@@ -391,7 +382,7 @@ void runRender(const RenderArgs& args) {
   for (const RunStats& s : frameStats) all.merge(s);
   summary["thread_busy_seconds"] = all.threadBusySeconds;
   summary["load_imbalance"] = all.loadImbalance();
-  if (frames > 1) summary["pipeline"] = statsJson(pipelineStats);
+  if (frames > 1) summary["pipeline"] = runStatsJson(pipelineStats);
   summary["peak_rss_bytes"] = peakResidentBytes();
   j["summary"] = summary;
   writeTextAtomically(args.stats, j.dump(2) + "\n");

@@ -34,6 +34,7 @@
 #include "engine/json_text.h"
 #include "engine/renderer.h"
 #include "engine/scene.h"
+#include "engine/stats_json.h"
 #include "engine/threads.h"
 #include "passes/render_methods.h"
 
@@ -129,14 +130,9 @@ void requireFile(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) throw DataError(path.string() + ": no such file");
 }
 
+// The `--stats` layout (runStatsJson), as Python dicts and lists.
 py::dict statsDict(const RunStats& s) {
-  py::dict d;
-  d["seconds"] = s.seconds;
-  d["counts"] = s.counts;
-  d["values"] = s.values;
-  d["thread_busy_seconds"] = s.threadBusySeconds;
-  d["load_imbalance"] = s.loadImbalance();
-  return d;
+  return py::module_::import("json").attr("loads")(runStatsJson(s).dump());
 }
 
 py::dict cameraDict(const Camera& c) {
