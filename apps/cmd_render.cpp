@@ -41,6 +41,8 @@ namespace {
 using Json = nlohmann::json;
 
 constexpr const char* kWhere = "command line";
+// Frames held at once by --frames: the one rendering and the one being written.
+constexpr int kFramesHeld = 2;
 
 struct RenderArgs {
   std::string scene;
@@ -272,8 +274,8 @@ void runRender(const RenderArgs& args) {
   const Stopwatch setupWatch;
   const auto renderer = makeRenderer(data, options, setupStats);
   const double setupSeconds = setupWatch.seconds();
-  const std::size_t footprintBytes = renderFootprintBytes(data, *renderer, std::min(args.frames, 3),
-                                                          scene.widthPx, scene.heightPx);
+  const std::size_t footprintBytes = renderFootprintBytes(
+      data, *renderer, std::min(args.frames, kFramesHeld), scene.widthPx, scene.heightPx);
   setupStats.count("footprint_bytes", static_cast<int64_t>(footprintBytes));
   checkMemoryBudget(footprintBytes, options.maxMemoryBytes,
                     scene.sourceName + ": render (data, setup and images)");
@@ -319,13 +321,15 @@ void runRender(const RenderArgs& args) {
     render(0);
     write(0);
   } else {
-    // Rendering frame n + 1 overlaps writing frame n; at most three frames are held at once.
+    // Rendering frame n + 1 overlaps writing frame n, and no more: a frame already uses every
+    // worker, and two frames rendering at once only fight for the caches (each took 1.7-1.9x
+    // as long). At most two frames are held at once.
     FlowGraph graph;
     FlowGraph::SourceOptions frameOptions;
-    frameOptions.maxInFlight = 3;
+    frameOptions.maxInFlight = kFramesHeld;
     auto frameNumbers = graph.source(
         static_cast<std::size_t>(frames), [](std::size_t f) { return f; }, frameOptions);
-    auto rendered = graph.map(frameNumbers, "render", 2, [&](std::size_t& f) {
+    auto rendered = graph.map(frameNumbers, "render", 1, [&](std::size_t& f) {
       render(f);
       return f;
     });
