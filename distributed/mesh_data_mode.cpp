@@ -6,7 +6,9 @@
 // sub-images are composited in the boxes' visibility order (exact or sepia).
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <optional>
 
 #include <glm/common.hpp>
 
@@ -23,6 +25,33 @@
 
 namespace vf::dist {
 namespace {
+
+// A cell's cost in the frame, in pixels of face projection: its silhouette's pixels (the four
+// faces' projected areas cover it twice), and a fixed part for its faces' setup.
+constexpr double kCellSetupPixels = 8.0;
+
+double cellCost(const TetMesh& mesh, const Tet& t, const View& view) {
+  glm::dvec2 s[4];
+  const double w = view.widthPx(), h = view.heightPx();
+  for (int k = 0; k < 4; ++k) {
+    const glm::dvec3 p(mesh.positions[static_cast<std::size_t>(t[k])]);
+    if (!view.parallel() && !(view.depth(p) > 0.0))
+      return kCellSetupPixels + w * h;  // around the eye
+    s[k] = view.project(p);
+  }
+  glm::dvec2 lo = glm::min(glm::min(s[0], s[1]), glm::min(s[2], s[3]));
+  glm::dvec2 hi = glm::max(glm::max(s[0], s[1]), glm::max(s[2], s[3]));
+  lo = glm::max(lo, glm::dvec2(0.0));
+  hi = glm::min(hi, glm::dvec2(w, h));
+  if (!(hi.x > lo.x && hi.y > lo.y)) return 1.0;  // off the frame: culled
+  double faces = 0.0;
+  const int corners[4][3] = {{0, 1, 2}, {0, 1, 3}, {0, 2, 3}, {1, 2, 3}};
+  for (const auto& f : corners) {
+    const glm::dvec2 a = s[f[1]] - s[f[0]], b = s[f[2]] - s[f[0]];
+    faces += 0.5 * std::fabs(a.x * b.y - a.y * b.x);
+  }
+  return kCellSetupPixels + std::min(0.5 * faces, (hi.x - lo.x) * (hi.y - lo.y));
+}
 
 // Centroids each rank contributes to the split, in all (each then stands for the cells between
 // it and the next): enough for a balanced split at thousands of ranks, a few MB to gather.
@@ -261,7 +290,9 @@ TetMesh loadMeshShare(const Communicator& comm, const Scene& scene, bool builtIn
 }
 
 MeshDataModeSetup setUpMeshDataMode(Communicator& comm, TetMesh share, const Scene& scene,
-                                    const RenderOptions& options, RunStats& setupStats) {
+                                    const RenderOptions& options,
+                                    const std::function<View(const Bounds3&)>& firstView,
+                                    RunStats& setupStats) {
   const int me = comm.rank();
   const int ranks = comm.size();
   const Stopwatch watch;
@@ -278,22 +309,10 @@ MeshDataModeSetup setUpMeshDataMode(Communicator& comm, TetMesh share, const Sce
   }
   mine.cells = share.tets.size();
   mine.points = share.positions.size();
-  std::vector<glm::dvec3> samples;
-  std::vector<double> sampleWeights;
-  const std::size_t stride =
-      std::max<std::size_t>(1, share.tets.size() * static_cast<std::size_t>(ranks) / kSplitSamples);
-  for (std::size_t c = 0; c < share.tets.size(); c += stride) {
-    samples.push_back(centroidOf(share, share.tets[c]));
-    sampleWeights.push_back(static_cast<double>(std::min(stride, share.tets.size() - c)));
-  }
   ByteWriter w;
   w.put(mine);
   w.putString(share.fields.empty() ? std::string() : share.fields[0].name);
-  w.putArray(samples.data(), samples.size());
-  w.putArray(sampleWeights.data(), sampleWeights.size());
   const std::vector<Bytes> all = allGather(comm, w.take());
-  samples.clear();
-  sampleWeights.clear();
   Bounds3 whole{glm::dvec3(std::numeric_limits<double>::infinity()),
                 glm::dvec3(-std::numeric_limits<double>::infinity())};
   double valueLo = std::numeric_limits<double>::infinity(), valueHi = -valueLo;
@@ -304,10 +323,6 @@ MeshDataModeSetup setUpMeshDataMode(Communicator& comm, TetMesh share, const Sce
     const ShareSummary s = r.get<ShareSummary>();
     const std::string name = r.getString();
     if (fieldName.empty()) fieldName = name;
-    const std::vector<glm::dvec3> points = r.getArray<glm::dvec3>();
-    const std::vector<double> weights = r.getArray<double>();
-    samples.insert(samples.end(), points.begin(), points.end());
-    sampleWeights.insert(sampleWeights.end(), weights.begin(), weights.end());
     totalCells += s.cells;
     if (s.points == 0) continue;
     whole.lo = glm::min(whole.lo, s.bounds.lo);
@@ -315,14 +330,39 @@ MeshDataModeSetup setUpMeshDataMode(Communicator& comm, TetMesh share, const Sce
     valueLo = std::min(valueLo, s.valueLo);
     valueHi = std::max(valueHi, s.valueHi);
   }
-  CellSplit split;
+
+  // Centroid samples weighted by the cells' cost in the first frame's view, to all.
+  std::optional<View> view;
   runPhase(comm, "distribute", [&] {
     if (totalCells == 0) {
       throw DataError((scene.meshPath.empty() ? scene.sourceName : scene.meshPath.string()) +
                       ": the mesh has no tetrahedra");
     }
-    split = splitCells(samples, sampleWeights, ranks);
+    view.emplace(firstView(whole));
   });
+  std::vector<glm::dvec3> samples;
+  std::vector<double> sampleWeights;
+  const std::size_t stride =
+      std::max<std::size_t>(1, share.tets.size() * static_cast<std::size_t>(ranks) / kSplitSamples);
+  for (std::size_t c = 0; c < share.tets.size(); c += stride) {
+    samples.push_back(centroidOf(share, share.tets[c]));
+    const double cells = static_cast<double>(std::min(stride, share.tets.size() - c));
+    sampleWeights.push_back(cells * cellCost(share, share.tets[c], *view));
+  }
+  ByteWriter sw;
+  sw.putArray(samples.data(), samples.size());
+  sw.putArray(sampleWeights.data(), sampleWeights.size());
+  const std::vector<Bytes> allSamples = allGather(comm, sw.take());
+  samples.clear();
+  sampleWeights.clear();
+  for (const Bytes& b : allSamples) {
+    ByteReader r(b);
+    const std::vector<glm::dvec3> points = r.getArray<glm::dvec3>();
+    const std::vector<double> weights = r.getArray<double>();
+    samples.insert(samples.end(), points.begin(), points.end());
+    sampleWeights.insert(sampleWeights.end(), weights.begin(), weights.end());
+  }
+  const CellSplit split = splitCells(samples, sampleWeights, ranks);
   samples = {};
   sampleWeights = {};
 

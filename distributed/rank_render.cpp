@@ -104,8 +104,16 @@ void renderOnRanks(const RankRequest& request,
 
     const Stopwatch setupWatch;
     if (meshData) {
-      MeshDataModeSetup setup =
-          setUpMeshDataMode(comm, std::move(meshShare), request.scene, options, result.setupStats);
+      // The split balances the cells' cost in the first frame.
+      const auto firstView = [&](const Bounds3& bounds) {
+        SceneData framing;
+        framing.bounds = bounds;
+        const Camera camera = sceneCamera(request.scene, framing);
+        validateCamera(camera, request.scene.sourceName.c_str());
+        return View(request.cameras(camera).front(), request.scene.widthPx, request.scene.heightPx);
+      };
+      MeshDataModeSetup setup = setUpMeshDataMode(comm, std::move(meshShare), request.scene,
+                                                  options, firstView, result.setupStats);
       data = std::move(setup.shared);
       result.tets = setup.totalCells;
       row.cellsOwned = setup.cellsOwned;

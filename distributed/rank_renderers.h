@@ -9,6 +9,7 @@
 //  - data mode (meshes): every rank holds the cells that meet its box of a k-d split over the
 //    cells' centroids and renders them clipped to the box (mesh_data_mode.cpp).
 #include <cstdint>
+#include <functional>
 #include <memory>
 
 #include "distributed/communicator.h"
@@ -57,9 +58,11 @@ DataModeSetup setUpDataMode(Communicator& comm, const SceneData* rootData,
 TetMesh loadMeshShare(const Communicator& comm, const Scene& scene, bool builtInScene,
                       const RenderOptions& options);
 
-// Data mode for meshes, collective: splits space by the shares' centroids, sends every cell to
-// the ranks whose boxes its bounds meet, and builds each rank's clipped renderer. Checks its
-// phases on every rank ("distribute", "setup"); --max-memory applies to each rank's cells.
+// Data mode for meshes, collective: splits space by the shares' centroids, each weighing its
+// cells' cost in the first frame's view (firstView of the whole mesh's bounds: the projected
+// area of the cell, plus a fixed part), sends every cell to the ranks whose boxes its bounds
+// meet, and builds each rank's clipped renderer. Checks its phases on every rank ("distribute",
+// "setup"); --max-memory applies to each rank's cells.
 struct MeshDataModeSetup {
   std::unique_ptr<RankRenderer> renderer;
   SceneData shared;                // the whole mesh's bounds and transfer function only
@@ -69,6 +72,8 @@ struct MeshDataModeSetup {
   std::int64_t totalCells = 0;     // the whole mesh
 };
 MeshDataModeSetup setUpMeshDataMode(Communicator& comm, TetMesh share, const Scene& scene,
-                                    const RenderOptions& options, RunStats& setupStats);
+                                    const RenderOptions& options,
+                                    const std::function<View(const Bounds3&)>& firstView,
+                                    RunStats& setupStats);
 
 }  // namespace vf::dist
