@@ -209,6 +209,55 @@ def chart_error_vs_time(plt, ok, out_dir, made, metric, name, ylabel):
     return None
 
 
+def chart_cost_vs_size(plt, ok, out_dir, made):
+    """Core time per segment (frame median x threads granted / segments) and frame time against
+    the mesh's tets, one panel pair per image size; the peers (which count no segments) appear in
+    the frame-time panels, dotted."""
+    rows = [r for r in ok if frame_median(r) and (r.get("scene_info") or {}).get("tets")
+            and params(r).get("method") != "reference"]
+    tets = {r["scene_info"]["tets"] for r in rows}
+    if len(tets) < 2:
+        return "cost vs size: no method was run on two or more mesh sizes"
+    def series_key(r):
+        method = params(r).get("method")
+        what = method if method.startswith("vtk-") else "%s \u00d7 %s" % (
+            method, params(r).get("integrator"))
+        return "%s, %s thr" % (what, threads_of(r))
+    colours = palette(plt, [series_key(r) for r in rows])
+    sizes = sorted({size_label(r) for r in rows}, key=lambda s: [int(v) for v in s.split("x")])
+    fig, axes = grid_of(plt, 2 * len(sizes))
+    for i, size in enumerate(sizes):
+        ax_ns, ax_t = axes[2 * i], axes[2 * i + 1]
+        per_ns, per_t = {}, {}
+        for r in rows:
+            if size_label(r) != size:
+                continue
+            n = r["scene_info"]["tets"]
+            per_t.setdefault(series_key(r), {})[n] = frame_median(r)
+            segments = (r.get("counts") or {}).get("segments")
+            if segments:
+                per_ns.setdefault(series_key(r), {})[n] = (
+                    frame_median(r) * threads_of(r) / segments * 1e9)
+        for ax, series in ((ax_ns, per_ns), (ax_t, per_t)):
+            for key, pts in sorted(series.items()):
+                xs = sorted(pts)
+                ax.plot(xs, [pts[x] for x in xs], "s:" if key.startswith("vtk-") else "o-",
+                        label=key, color=colours[key], alpha=0.85)
+            ax.set_xscale("log")
+            ax.set_xlabel("tets")
+            ax.grid(True, which="both", alpha=0.3)
+        ax_ns.set_ylabel("core ns per segment")
+        ax_ns.set_title("%s: core time per segment" % size, fontsize=10)
+        ax_t.set_yscale("log")
+        ax_t.set_ylabel("frame time [s] (median)")
+        ax_t.set_title("%s: frame time" % size, fontsize=10)
+    legend_beside(fig, axes)
+    fig.suptitle("Cost against mesh size (threads granted x frame time / segments)", fontsize=11)
+    save(fig, out_dir, "cost_vs_size", made)
+    plt.close(fig)
+    return None
+
+
 def chart_scaling(plt, ok, out_dir, made):
     groups = {}
     for r in ok:
@@ -494,6 +543,7 @@ def make_charts(results_dir):
             chart_error_vs_time(plt, ok, out_dir, made, "max_abs", "error_vs_time_maxabs",
                                 "max abs error"),
             chart_scaling(plt, ok, out_dir, made),
+            chart_cost_vs_size(plt, ok, out_dir, made),
             chart_imbalance(plt, ok, out_dir, made),
             chart_indexes(plt, ok, out_dir, made),
             chart_scheduling(plt, records, out_dir, made)):
@@ -575,11 +625,19 @@ HWY_SHIM = "namespace hwy::platform { double TimerResolution() { return 1e-9; } 
 
 
 def hwy_shim(volflow, out_dir):
-    """Path of the preload library when volflow loads libhwy, else None."""
-    try:
-        deps = subprocess.run(["ldd", volflow], stdout=subprocess.PIPE, text=True).stdout
-    except OSError:
-        return None
+    """Path of the preload library when volflow loads libhwy, else None. libhwy comes with
+    OpenImageIO, which volflow loads with its image I/O module (engine/image_io_module.h) beside
+    the program or in ../lib/volflow."""
+    here = os.path.dirname(os.path.abspath(volflow))
+    objects = [volflow] + [p for p in (os.path.join(here, "volflow_image_io.so"),
+                                       os.path.join(here, "..", "lib", "volflow",
+                                                    "volflow_image_io.so")) if os.path.exists(p)]
+    deps = ""
+    for obj in objects:
+        try:
+            deps += subprocess.run(["ldd", obj], stdout=subprocess.PIPE, text=True).stdout
+        except OSError:
+            pass
     if "libhwy" not in deps:
         return None
     src = os.path.join(out_dir, "hwy_shim.cpp")
