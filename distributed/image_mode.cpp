@@ -14,33 +14,6 @@
 namespace vf::dist {
 namespace {
 
-// The tile grid of the options, as the tile methods cut the frame.
-std::vector<ImageTile> frameTiles(int widthPx, int heightPx, const RenderOptions& options) {
-  std::vector<int> xs, ys;
-  if (options.tiles.tileSizePx > 0) {
-    for (int x = 0; x < widthPx; x += options.tiles.tileSizePx) xs.push_back(x);
-    for (int y = 0; y < heightPx; y += options.tiles.tileSizePx) ys.push_back(y);
-    xs.push_back(widthPx);
-    ys.push_back(heightPx);
-  } else {
-    const int nx = std::clamp(options.tiles.tilesX, 1, widthPx);
-    const int ny = std::clamp(options.tiles.tilesY, 1, heightPx);
-    for (int k = 0; k <= nx; ++k) {
-      xs.push_back(static_cast<int>(static_cast<long long>(k) * widthPx / nx));
-    }
-    for (int k = 0; k <= ny; ++k) {
-      ys.push_back(static_cast<int>(static_cast<long long>(k) * heightPx / ny));
-    }
-  }
-  std::vector<ImageTile> tiles;
-  for (std::size_t ty = 0; ty + 1 < ys.size(); ++ty) {
-    for (std::size_t tx = 0; tx + 1 < xs.size(); ++tx) {
-      tiles.push_back(ImageTile{xs[tx], ys[ty], xs[tx + 1], ys[ty + 1]});
-    }
-  }
-  return tiles;
-}
-
 // First-frame cost per tile: a mesh's vertices projected into it (up to ~64K of them, evenly
 // strided), a volume's pixels inside its projected box; plus one so that no tile is free.
 std::vector<double> predictCosts(const SceneData& data, const View& view,
@@ -143,7 +116,7 @@ class ImageModeRenderer final : public RankRenderer {
         options_(options) {}
 
   void renderShare(const View& view, RunStats& stats) override {
-    tiles_ = frameTiles(view.widthPx(), view.heightPx(), options_);
+    tiles_ = frameTileGrid(view.widthPx(), view.heightPx(), options_.tiles);
     if (measured_.size() != tiles_.size()) measured_ = predictCosts(data_, view, tiles_);
     deal_ = dealTiles(measured_, ranks_);
     const std::vector<int>& mine = deal_[static_cast<std::size_t>(rank_)];

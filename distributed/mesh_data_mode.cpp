@@ -118,29 +118,11 @@ TetMesh unpackCells(const Bytes& message, const std::string& fieldName) {
 // The frame's tiles (the options' grid) that meet the rectangle, cut to it.
 std::vector<ImageTile> tilesInside(int widthPx, int heightPx, const TileOptions& options,
                                    const ScreenRect& rect) {
-  std::vector<int> xs, ys;
-  if (options.tileSizePx > 0) {
-    for (int x = 0; x < widthPx; x += options.tileSizePx) xs.push_back(x);
-    for (int y = 0; y < heightPx; y += options.tileSizePx) ys.push_back(y);
-    xs.push_back(widthPx);
-    ys.push_back(heightPx);
-  } else {
-    const int nx = std::clamp(options.tilesX, 1, widthPx);
-    const int ny = std::clamp(options.tilesY, 1, heightPx);
-    for (int k = 0; k <= nx; ++k) {
-      xs.push_back(static_cast<int>(static_cast<long long>(k) * widthPx / nx));
-    }
-    for (int k = 0; k <= ny; ++k) {
-      ys.push_back(static_cast<int>(static_cast<long long>(k) * heightPx / ny));
-    }
-  }
   std::vector<ImageTile> tiles;
-  for (std::size_t ty = 0; ty + 1 < ys.size(); ++ty) {
-    for (std::size_t tx = 0; tx + 1 < xs.size(); ++tx) {
-      const ImageTile t{std::max(xs[tx], rect.x0), std::max(ys[ty], rect.y0),
-                        std::min(xs[tx + 1], rect.x1), std::min(ys[ty + 1], rect.y1)};
-      if (t.x1 > t.x0 && t.y1 > t.y0) tiles.push_back(t);
-    }
+  for (const ImageTile& grid : frameTileGrid(widthPx, heightPx, options)) {
+    const ImageTile t{std::max(grid.x0, rect.x0), std::max(grid.y0, rect.y0),
+                      std::min(grid.x1, rect.x1), std::min(grid.y1, rect.y1)};
+    if (t.x1 > t.x0 && t.y1 > t.y0) tiles.push_back(t);
   }
   return tiles;
 }

@@ -31,6 +31,10 @@ struct ImageTile {
   int height() const { return y1 - y0; }
 };
 
+// The frame cut into the options' tile grid (tilesX x tilesY, or square tiles of tileSizePx), row
+// by row: the one tiling of the tile methods (zsweep) and of the ranks' tile deals.
+std::vector<ImageTile> frameTileGrid(int widthPx, int heightPx, const TileOptions& options);
+
 class Renderer {
  public:
   virtual ~Renderer() = default;

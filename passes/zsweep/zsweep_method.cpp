@@ -25,25 +25,9 @@ using detail::SweepScratch;
 using detail::TileRect;
 
 std::vector<TileRect> makeTiles(int widthPx, int heightPx, const TileOptions& options) {
-  std::vector<int> xs, ys;
-  if (options.tileSizePx > 0) {
-    for (int x = 0; x < widthPx; x += options.tileSizePx) xs.push_back(x);
-    for (int y = 0; y < heightPx; y += options.tileSizePx) ys.push_back(y);
-    xs.push_back(widthPx);
-    ys.push_back(heightPx);
-  } else {
-    const int nx = std::clamp(options.tilesX, 1, widthPx);
-    const int ny = std::clamp(options.tilesY, 1, heightPx);
-    for (int k = 0; k <= nx; ++k)
-      xs.push_back(static_cast<int>(static_cast<long long>(k) * widthPx / nx));
-    for (int k = 0; k <= ny; ++k)
-      ys.push_back(static_cast<int>(static_cast<long long>(k) * heightPx / ny));
-  }
   std::vector<TileRect> tiles;
-  for (std::size_t ty = 0; ty + 1 < ys.size(); ++ty) {
-    for (std::size_t tx = 0; tx + 1 < xs.size(); ++tx) {
-      tiles.push_back(TileRect{xs[tx], ys[ty], xs[tx + 1], ys[ty + 1]});
-    }
+  for (const ImageTile& t : frameTileGrid(widthPx, heightPx, options)) {
+    tiles.push_back(TileRect{t.x0, t.y0, t.x1, t.y1});
   }
   return tiles;
 }
