@@ -111,29 +111,6 @@ TetMesh subMesh(const TetMesh& mesh, const std::vector<int32_t>& cells) {
   return part;
 }
 
-std::string xmlText(std::string_view text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 // A triangle's vertex positions, sorted, as exact bits: equal for the same face in two pieces.
 using FaceKey = std::array<uint32_t, 9>;
 
@@ -404,7 +381,7 @@ void writePvtuMesh(const TetMesh& mesh, const std::filesystem::path& path,
     const std::string name = stem + "_" + std::to_string(k) + ".vtu";
     writeVtuMesh(subMesh(mesh, cells), folder / name,
                  options.ghostLayer ? std::span<const uint8_t>(ghost) : std::span<const uint8_t>());
-    pieceLines += "    <Piece Source=\"" + xmlText(stem + "/" + name) + "\"/>\n";
+    pieceLines += "    <Piece Source=\"" + detail::xmlEscaped(stem + "/" + name) + "\"/>\n";
   }
 
   std::string xml = "<?xml version=\"1.0\"?>\n";
@@ -414,10 +391,11 @@ void writePvtuMesh(const TetMesh& mesh, const std::filesystem::path& path,
   xml +=
       "  <PUnstructuredGrid GhostLevel=\"" + std::to_string(options.ghostLayer ? 1 : 0) + "\">\n";
   xml += "    <PPointData";
-  if (!mesh.fields.empty()) xml += " Scalars=\"" + xmlText(mesh.fields.front().name) + "\"";
+  if (!mesh.fields.empty())
+    xml += " Scalars=\"" + detail::xmlEscaped(mesh.fields.front().name) + "\"";
   xml += ">\n";
   for (const ScalarField& f : mesh.fields) {
-    xml += "      <PDataArray type=\"Float32\" Name=\"" + xmlText(f.name) + "\"/>\n";
+    xml += "      <PDataArray type=\"Float32\" Name=\"" + detail::xmlEscaped(f.name) + "\"/>\n";
   }
   xml += "    </PPointData>\n";
   if (options.ghostLayer) {

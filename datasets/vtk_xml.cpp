@@ -195,29 +195,6 @@ void writeAll(std::FILE* stream, const void* data, std::size_t size, bool& ok) {
   if (ok && size > 0) ok = std::fwrite(data, 1, size, stream) == size;
 }
 
-std::string xmlEscaped(std::string_view text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 std::array<double, 3> tripleAttribute(const VtkXmlFile& file, const pugi::xml_node& node,
                                       const char* name, double fallback) {
   std::array<double, 3> result{fallback, fallback, fallback};

@@ -131,4 +131,7 @@ std::vector<Out> toIntegers(const VtkXmlFile& file, const pugi::xml_node& node,
   return out;
 }
 
+// Text for an XML attribute value: & < > " as entities.
+std::string xmlEscaped(std::string_view text);
+
 }  // namespace vf::detail
