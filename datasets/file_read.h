@@ -42,5 +42,9 @@ std::vector<unsigned char> readFileRange(const std::filesystem::path& path, std:
                                          std::size_t size);
 // The whole file (for headers and small files).
 std::vector<unsigned char> readWholeFile(const std::filesystem::path& path);
+// Those bytes as text, for a header parsed as text in front of binary data.
+inline std::string_view asText(const std::vector<unsigned char>& bytes) {
+  return {reinterpret_cast<const char*>(bytes.data()), bytes.size()};
+}
 
 }  // namespace vf::detail

@@ -168,8 +168,7 @@ MetaHeader parseHeader(std::string_view text, const std::string& file) {
 Volume readMetaImageVolume(const std::filesystem::path& path) {
   const std::string file = path.string();
   const std::vector<unsigned char> bytes = detail::readWholeFile(path);
-  const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-  const MetaHeader h = parseHeader(text, file);
+  const MetaHeader h = parseHeader(detail::asText(bytes), file);
 
   if (h.dataFile.empty()) throwAtLine(file, h.headerLines, "no ElementDataFile (the last key)");
   if (h.ndims == 0) throwAtLine(file, 0, "no NDims");

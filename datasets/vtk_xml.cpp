@@ -353,10 +353,11 @@ void writeVtuMesh(const TetMesh& mesh, const std::filesystem::path& path,
          std::to_string(cells) + "\">\n";
   std::size_t block = 0;
   xml += "      <PointData";
-  if (!mesh.fields.empty()) xml += " Scalars=\"" + xmlEscaped(mesh.fields.front().name) + "\"";
+  if (!mesh.fields.empty())
+    xml += " Scalars=\"" + detail::xmlEscaped(mesh.fields.front().name) + "\"";
   xml += ">\n";
   for (const ScalarField& field : mesh.fields) {
-    xml += "        <DataArray type=\"Float32\" Name=\"" + xmlEscaped(field.name) +
+    xml += "        <DataArray type=\"Float32\" Name=\"" + detail::xmlEscaped(field.name) +
            "\" format=\"appended\" offset=\"" + std::to_string(blockOffsets[block++]) + "\"/>\n";
   }
   xml += "      </PointData>\n";
