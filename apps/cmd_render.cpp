@@ -96,17 +96,6 @@ Json optionsJson(const RenderOptions& options) {
   return j;
 }
 
-void writeTextAtomically(const std::filesystem::path& path, const std::string& text) {
-  AtomicFile file(path);
-  {
-    std::ofstream out(file.temporaryPath(), std::ios::binary);
-    out << text;
-    out.flush();
-    if (!out) throw DataError(path.string() + ": cannot write");
-  }
-  file.commit();
-}
-
 Json rankRowJson(const dist::RankStatsRow& row) {
   return {{"load_seconds", row.loadSeconds},
           {"setup_seconds", row.setupSeconds},
@@ -389,7 +378,7 @@ void runRender(const RenderArgs& args) {
   if (frames > 1) summary["pipeline"] = runStatsJson(pipelineStats);
   summary["peak_rss_bytes"] = peakResidentBytes();
   j["summary"] = summary;
-  writeTextAtomically(args.stats, j.dump(2) + "\n");
+  writeFileAtomically(args.stats, j.dump(2) + "\n");
 }
 
 }  // namespace

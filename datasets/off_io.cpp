@@ -163,16 +163,7 @@ void writeOffMesh(const TetMesh& mesh, const std::filesystem::path& path) {
     }
   }
 
-  AtomicFile file(path);
-  std::FILE* stream = std::fopen(file.temporaryPath().c_str(), "wb");
-  if (stream == nullptr) {
-    throw DataError(path.string() + ": cannot write: " + std::strerror(errno));
-  }
-  const bool written = std::fwrite(out.data(), 1, out.size(), stream) == out.size();
-  const bool closed = std::fclose(stream) == 0;
-  if (!written || !closed)
-    throw DataError(path.string() + ": cannot write: " + std::strerror(errno));
-  file.commit();
+  writeFileAtomically(path, out);
 }
 
 }  // namespace vf

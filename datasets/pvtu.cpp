@@ -414,14 +414,7 @@ void writePvtuMesh(const TetMesh& mesh, const std::filesystem::path& path,
   xml += "    </PCells>\n";
   xml += pieceLines;
   xml += "  </PUnstructuredGrid>\n</VTKFile>\n";
-  AtomicFile target(path);
-  {
-    std::ofstream out(target.temporaryPath(), std::ios::binary);
-    out << xml;
-    out.close();
-    if (!out) throw DataError(path.string() + ": cannot write");
-  }
-  target.commit();
+  writeFileAtomically(path, xml);
 }
 
 }  // namespace vf

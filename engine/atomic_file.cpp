@@ -3,6 +3,9 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <system_error>
 
 #include "engine/error.h"
@@ -31,6 +34,20 @@ void AtomicFile::commit() {
   std::filesystem::rename(temporary_, target_, error);
   if (error) throw DataError(target_.string() + ": cannot write: " + error.message());
   committed_ = true;
+}
+
+void writeFileAtomically(const std::filesystem::path& path, std::string_view bytes) {
+  AtomicFile file(path);
+  std::FILE* stream = std::fopen(file.temporaryPath().c_str(), "wb");
+  if (stream == nullptr) {
+    throw DataError(path.string() + ": cannot write: " + std::strerror(errno));
+  }
+  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), stream) == bytes.size();
+  const bool closed = std::fclose(stream) == 0;
+  if (!written || !closed) {
+    throw DataError(path.string() + ": cannot write: " + std::strerror(errno));
+  }
+  file.commit();
 }
 
 }  // namespace vf

@@ -3,6 +3,7 @@
 // a failed run never leaves a partial file or clobbers an existing one.
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 namespace vf {
 
@@ -23,5 +24,9 @@ class AtomicFile {
   std::filesystem::path temporary_;
   bool committed_ = false;
 };
+
+// Writes `bytes` to path through an AtomicFile; DataError naming the path (and errno's reason)
+// when it cannot be written. The target is untouched on failure.
+void writeFileAtomically(const std::filesystem::path& path, std::string_view bytes);
 
 }  // namespace vf

@@ -67,20 +67,24 @@ int intAt(const Context& ctx, const Json& object, const std::string& where, cons
   return static_cast<int>(n);
 }
 
-double numberAt(const Context& ctx, const Json& object, const std::string& where, const char* key,
-                double fallback) {
+// object[key] when it has the JSON type `isType` checks, fallback when absent.
+template <class T>
+T typedAt(const Context& ctx, const Json& object, const std::string& where, const char* key,
+          T fallback, bool (Json::*isType)() const noexcept, const char* expected) {
   if (!object.contains(key)) return fallback;
   const Json& v = object.at(key);
-  if (!v.is_number()) bad(ctx, keyPath(where, key), "must be a number");
-  return v.get<double>();
+  if (!(v.*isType)()) bad(ctx, keyPath(where, key), expected);
+  return v.get<T>();
+}
+
+double numberAt(const Context& ctx, const Json& object, const std::string& where, const char* key,
+                double fallback) {
+  return typedAt(ctx, object, where, key, fallback, &Json::is_number, "must be a number");
 }
 
 bool boolAt(const Context& ctx, const Json& object, const std::string& where, const char* key,
             bool fallback) {
-  if (!object.contains(key)) return fallback;
-  const Json& v = object.at(key);
-  if (!v.is_boolean()) bad(ctx, keyPath(where, key), "must be true or false");
-  return v.get<bool>();
+  return typedAt(ctx, object, where, key, fallback, &Json::is_boolean, "must be true or false");
 }
 
 std::string stringAt(const Context& ctx, const Json& object, const std::string& where,
