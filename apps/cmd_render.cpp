@@ -106,6 +106,7 @@ Json rankRowJson(const dist::RankStatsRow& row) {
           {"messages_sent", row.messagesSent},
           {"peak_rss_bytes", row.peakResidentBytes},
           {"rank_volume_bytes", row.rankVolumeBytes},
+          {"file_bytes_read", row.fileBytesRead},
           {"tiles", row.tiles},
           {"cells_owned", row.cellsOwned},
           {"cells_held", row.cellsHeld},

@@ -5,6 +5,7 @@
 
 #include "apps/commands.h"
 #include "distributed/communicator.h"
+#include "distributed/mpi_runtime.h"
 #include "engine/error.h"
 
 namespace {
@@ -25,30 +26,34 @@ int main(int argc, char** argv) {
   vf::app::addInfoCommand(root);
   vf::app::addMeshCommand(root);
   vf::app::addBenchCommand(root);
+  // Under mpirun every rank runs the same command line on the same files and fails alike before
+  // the ranks meet: rank 0 alone prints those errors and the help (a failure once the ranks have
+  // met is a RankFailure, printed by rank 0 for every rank).
+  const bool reportsCommandLine = vf::dist::reportsCommandLineErrors();
   try {
     root.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
-    return root.exit(e);
+    return reportsCommandLine ? root.exit(e) : 0;
   } catch (const CLI::CallForAllHelp& e) {
-    return root.exit(e);
+    return reportsCommandLine ? root.exit(e) : 0;
   } catch (const CLI::ParseError& e) {
-    root.exit(e);
+    if (reportsCommandLine) root.exit(e);
     return 2;
   } catch (const vf::dist::RankFailure& e) {
     // Every rank of a distributed run gets it; rank 0 alone prints it.
     if (e.reportHere()) report("error: ", e.what());
     return e.usageError() ? 2 : 1;
   } catch (const vf::UsageError& e) {
-    report("usage error: ", e.what());
+    if (reportsCommandLine) report("usage error: ", e.what());
     return 2;
   } catch (const vf::DataError& e) {
-    report("error: ", e.what());
+    if (reportsCommandLine) report("error: ", e.what());
     return 1;
   } catch (const std::bad_alloc&) {
-    report("error: ", "out of memory");
+    if (reportsCommandLine) report("error: ", "out of memory");
     return 1;
   } catch (const std::exception& e) {
-    report("error: ", e.what());
+    if (reportsCommandLine) report("error: ", e.what());
     return 1;
   }
   return 0;

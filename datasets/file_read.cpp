@@ -6,6 +6,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <limits>
@@ -15,40 +16,34 @@
 #include "engine/error.h"
 
 namespace vf::detail {
-namespace {
+InputFile::InputFile(const std::filesystem::path& path) : name_(path.string()) {
+  fd_ = ::open(name_.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) throw DataError(name_ + ": cannot open (" + std::strerror(errno) + ")");
+}
 
-// A file open for reading, closed when this goes.
-class InputFile {
- public:
-  explicit InputFile(const std::filesystem::path& path) : name_(path.string()) {
-    fd_ = ::open(name_.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd_ < 0) throw DataError(name_ + ": cannot open (" + std::strerror(errno) + ")");
+InputFile::~InputFile() {
+  ::close(fd_);
+}
+
+std::size_t InputFile::readAt(char* out, std::size_t size, std::uintmax_t offset) const {
+  std::size_t done = 0;
+  while (done < size) {
+    const ssize_t n = ::pread(fd_, out + done, size - done, static_cast<off_t>(offset + done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw DataError(name_ + ": cannot read (" + std::strerror(errno) + ")");
+    if (n == 0) break;  // the file ends (or shrank while being read)
+    done += static_cast<std::size_t>(n);
   }
-  ~InputFile() { ::close(fd_); }
-  InputFile(const InputFile&) = delete;
-  InputFile& operator=(const InputFile&) = delete;
+  return done;
+}
 
-  int fd() const { return fd_; }
-
-  // Reads up to `size` bytes from `offset` into out; fewer only where the file ends first.
-  std::size_t readAt(char* out, std::size_t size, std::uintmax_t offset) const {
-    std::size_t done = 0;
-    while (done < size) {
-      const ssize_t n = ::pread(fd_, out + done, size - done, static_cast<off_t>(offset + done));
-      if (n < 0 && errno == EINTR) continue;
-      if (n < 0) throw DataError(name_ + ": cannot read (" + std::strerror(errno) + ")");
-      if (n == 0) break;  // the file ends (or shrank while being read)
-      done += static_cast<std::size_t>(n);
-    }
-    return done;
+void InputFile::readExactly(unsigned char* out, std::size_t size, std::uintmax_t offset) const {
+  const std::size_t got = readAt(reinterpret_cast<char*>(out), size, offset);
+  if (got != size) {
+    throwAtOffset(name_, static_cast<long long>(offset + got),
+                  "unexpected end of file while reading " + std::to_string(size) + " bytes");
   }
-
- private:
-  std::string name_;
-  int fd_ = -1;
-};
-
-}  // namespace
+}
 
 FileBuffer::FileBuffer(const std::filesystem::path& path) {
   const std::string name = path.string();
@@ -67,6 +62,14 @@ FileBuffer::FileBuffer(const std::filesystem::path& path) {
       return;
     }
   }
+  copy_.reset(new char[size_ + 1]);
+  size_ = file.readAt(copy_.get(), size_, 0);
+}
+
+FileBuffer::FileBuffer(const std::filesystem::path& path, std::size_t maxBytes) {
+  const std::uintmax_t size = fileSizeOrThrow(path);
+  const InputFile file(path);
+  size_ = static_cast<std::size_t>(std::min<std::uintmax_t>(size, maxBytes));
   copy_.reset(new char[size_ + 1]);
   size_ = file.readAt(copy_.get(), size_, 0);
 }
@@ -93,11 +96,7 @@ std::vector<unsigned char> readFileRange(const std::filesystem::path& path, std:
                                          std::size_t size) {
   const InputFile file(path);
   std::vector<unsigned char> bytes(size);
-  const std::size_t got = file.readAt(reinterpret_cast<char*>(bytes.data()), size, offset);
-  if (got != size) {
-    throwAtOffset(path.string(), static_cast<long long>(offset + got),
-                  "unexpected end of file while reading " + std::to_string(size) + " bytes");
-  }
+  file.readExactly(bytes.data(), size, offset);
   return bytes;
 }
 

@@ -1,11 +1,13 @@
 #pragma once
 // Private to datasets/: how every reader gets at its input files, through one POSIX path whose
 // errors name the file: a whole file in memory (FileBuffer, mapped when large) for the parsers,
-// or bytes copied out (readFileRange, readWholeFile) for headers and detached data files.
+// or bytes copied out (readFileRange, readWholeFile, InputFile) for headers, detached data files
+// and sub-boxes of raw samples.
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -18,6 +20,8 @@ namespace vf::detail {
 class FileBuffer {
  public:
   explicit FileBuffer(const std::filesystem::path& path);
+  // The first `maxBytes` bytes (all of a shorter file), copied: a header without its data.
+  FileBuffer(const std::filesystem::path& path, std::size_t maxBytes);
   ~FileBuffer();
   FileBuffer(const FileBuffer&) = delete;
   FileBuffer& operator=(const FileBuffer&) = delete;
@@ -46,5 +50,25 @@ std::vector<unsigned char> readWholeFile(const std::filesystem::path& path);
 inline std::string_view asText(const std::vector<unsigned char>& bytes) {
   return {reinterpret_cast<const char*>(bytes.data()), bytes.size()};
 }
+
+// A file open for reading, closed when this goes: for many ranges of one file (the rows of a
+// sub-box) without opening it for each.
+class InputFile {
+ public:
+  explicit InputFile(const std::filesystem::path& path);
+  ~InputFile();
+  InputFile(const InputFile&) = delete;
+  InputFile& operator=(const InputFile&) = delete;
+
+  int fd() const { return fd_; }
+  // Reads up to `size` bytes from `offset` into out; fewer only where the file ends first.
+  std::size_t readAt(char* out, std::size_t size, std::uintmax_t offset) const;
+  // Exactly `size` bytes, or a DataError naming the file and the offset where it ended.
+  void readExactly(unsigned char* out, std::size_t size, std::uintmax_t offset) const;
+
+ private:
+  std::string name_;
+  int fd_ = -1;
+};
 
 }  // namespace vf::detail

@@ -578,14 +578,8 @@ void readSource(const NrrdHeader& h, const DataSource& source,
   }
 }
 
-}  // namespace
-
-Volume readNrrdVolume(const std::filesystem::path& path) {
-  const std::string file = path.string();
-  const std::vector<unsigned char> bytes = detail::readWholeFile(path);
-  const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-  const NrrdHeader h = parseHeader(text, file);
-
+// The header's checks and the volume's geometry (no voxels); `total` gets the sample count.
+Volume checkedGeometry(const NrrdHeader& h, const std::string& file, std::size_t& total) {
   if (h.dimension == 0) throwAtLine(file, 0, "no 'dimension' field");
   if (!h.type) throwAtLine(file, 0, "no 'type' field");
   if (h.sizes.empty()) throwAtLine(file, 0, "no 'sizes' field");
@@ -599,7 +593,7 @@ Volume readNrrdVolume(const std::filesystem::path& path) {
   for (int axis = 0; axis < h.dimension; ++axis) {
     dims[static_cast<std::size_t>(axis)] = h.sizes[static_cast<std::size_t>(axis)];
   }
-  const std::size_t total = detail::checkedVoxelCount(dims, elemBytes, file, h.sizesLine);
+  total = detail::checkedVoxelCount(dims, elemBytes, file, h.sizesLine);
 
   Volume volume;
   volume.dims =
@@ -615,30 +609,110 @@ Volume readNrrdVolume(const std::filesystem::path& path) {
   volume.origin = h.origin;
   volume.sourceType = detail::closestScalarType(*h.type);
   if (!h.content.empty()) volume.fieldName = h.content;
+  return volume;
+}
 
-  const FilePlan plan = planFiles(h, path, total);
+// The plan's data files, each checked to exist.
+FilePlan checkedPlan(const NrrdHeader& h, const std::filesystem::path& path, std::size_t total) {
+  FilePlan plan = planFiles(h, path, total);
   for (const DataSource& source : plan.sources) {
     if (!source.attached) {
       std::error_code error;
       if (!std::filesystem::is_regular_file(source.path, error)) {
-        throwAtLine(file, h.dataFileLine, "data file '" + source.path.string() + "' not found");
+        throwAtLine(path.string(), h.dataFileLine,
+                    "data file '" + source.path.string() + "' not found");
       }
     }
   }
-  if (*h.encoding == NrrdEncoding::Raw && h.lineSkip == 0) {
-    // Refuse before reading or allocating anything when the files cannot hold the sizes.
-    const std::size_t needBytes = plan.samplesPerFile * elemBytes;
-    for (const DataSource& source : plan.sources) {
-      const std::uintmax_t size = detail::fileSizeOrThrow(source.path);
-      const std::uintmax_t start = (source.attached ? h.headerBytes : 0) +
-                                   static_cast<std::uintmax_t>(std::max(0LL, h.byteSkip));
-      if (size < start || size - start < needBytes) {
-        throwAtOffset(source.path.string(), static_cast<long long>(size),
-                      "data truncated: 'sizes' of " + h.typeName + " need " +
-                          std::to_string(needBytes) + " bytes from byte offset " +
-                          std::to_string(start) + ", the file has " + std::to_string(size));
+  return plan;
+}
+
+// Raw data without line skips: refuses, before reading or allocating anything, files that cannot
+// hold the sizes; returns the first file's size.
+std::uintmax_t checkRawSizes(const NrrdHeader& h, const FilePlan& plan) {
+  const std::size_t needBytes = plan.samplesPerFile * detail::sampleBytes(*h.type);
+  std::uintmax_t firstSize = 0;
+  for (const DataSource& source : plan.sources) {
+    const std::uintmax_t size = detail::fileSizeOrThrow(source.path);
+    if (&source == &plan.sources.front()) firstSize = size;
+    const std::uintmax_t start = (source.attached ? h.headerBytes : 0) +
+                                 static_cast<std::uintmax_t>(std::max(0LL, h.byteSkip));
+    if (size < start || size - start < needBytes) {
+      throwAtOffset(source.path.string(), static_cast<long long>(size),
+                    "data truncated: 'sizes' of " + h.typeName + " need " +
+                        std::to_string(needBytes) + " bytes from byte offset " +
+                        std::to_string(start) + ", the file has " + std::to_string(size));
+    }
+  }
+  return firstSize;
+}
+
+// The header's bytes: up to and including the blank line that ends it (as parseHeader reads
+// it), or the whole file when it has none (a detached header). Read in growing pieces, so that
+// attached data is not read.
+std::vector<unsigned char> headerOnly(const std::filesystem::path& path) {
+  const std::uintmax_t size = detail::fileSizeOrThrow(path);
+  std::size_t want = std::size_t{64} << 10;
+  while (true) {
+    const auto n = static_cast<std::size_t>(std::min<std::uintmax_t>(size, want));
+    std::vector<unsigned char> head = detail::readFileRange(path, 0, n);
+    const std::string_view text(reinterpret_cast<const char*>(head.data()), head.size());
+    std::size_t pos = 0;
+    for (long long line = 1;; ++line) {
+      const std::size_t newline = text.find('\n', pos);
+      if (newline == std::string_view::npos) break;
+      std::string_view raw = text.substr(pos, newline - pos);
+      if (!raw.empty() && raw.back() == '\r') raw.remove_suffix(1);
+      pos = newline + 1;
+      if (line > 1 && raw.empty()) {
+        head.resize(pos);
+        return head;
       }
     }
+    if (n == size) return head;
+    want *= 4;
+  }
+}
+
+}  // namespace
+
+namespace detail {
+
+std::optional<RawSampleRun> nrrdSampleRun(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  const std::vector<unsigned char> bytes = headerOnly(path);
+  const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  const NrrdHeader h = parseHeader(text, file);
+  std::size_t total = 0;
+  RawSampleRun run;
+  run.geometry = checkedGeometry(h, file, total);
+  if (*h.encoding != NrrdEncoding::Raw || h.lineSkip != 0) return std::nullopt;
+  const FilePlan plan = checkedPlan(h, path, total);
+  if (plan.sources.size() != 1) return std::nullopt;
+  const std::uintmax_t size = checkRawSizes(h, plan);
+  const DataSource& source = plan.sources.front();
+  const std::uintmax_t needBytes = total * sampleBytes(*h.type);
+  run.file = source.path;
+  run.offset = h.byteSkip == -1 ? size - needBytes
+                                : (source.attached ? h.headerBytes : 0) +
+                                      static_cast<std::uintmax_t>(h.byteSkip);
+  run.type = *h.type;
+  run.bigEndian = h.bigEndian.value_or(false);
+  return run;
+}
+
+}  // namespace detail
+
+Volume readNrrdVolume(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  const std::vector<unsigned char> bytes = detail::readWholeFile(path);
+  const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  const NrrdHeader h = parseHeader(text, file);
+  std::size_t total = 0;
+  Volume volume = checkedGeometry(h, file, total);
+  const FilePlan plan = checkedPlan(h, path, total);
+  if (*h.encoding == NrrdEncoding::Raw && h.lineSkip == 0) {
+    checkRawSizes(h, plan);
     volume.voxels.reserve(total);
   }
   for (const DataSource& source : plan.sources) {

@@ -45,7 +45,9 @@ std::string stringKey(const json& root, const char* key, const std::string& file
 
 }  // namespace
 
-Volume readRawVolume(const std::filesystem::path& jsonSidecar) {
+namespace detail {
+
+RawSampleRun rawSidecarSampleRun(const std::filesystem::path& jsonSidecar) {
   const std::string file = jsonSidecar.string();
   const std::vector<unsigned char> bytes = detail::readWholeFile(jsonSidecar);
   const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
@@ -134,7 +136,8 @@ Volume readRawVolume(const std::filesystem::path& jsonSidecar) {
                       dimsJson.dump() + " of " + typeName + " (file size must match exactly)");
   }
 
-  Volume volume;
+  RawSampleRun run;
+  Volume& volume = run.geometry;
   volume.dims =
       glm::ivec3(static_cast<int>(dims[0]), static_cast<int>(dims[1]), static_cast<int>(dims[2]));
   volume.spacing = vec3Key(root, "spacing", file, true, glm::dvec3(1.0));
@@ -144,9 +147,18 @@ Volume readRawVolume(const std::filesystem::path& jsonSidecar) {
     volume.fieldName = stringKey(root, "field", file);
     if (volume.fieldName.empty()) throwAtKey(file, "field", "empty field name");
   }
-  const std::vector<unsigned char> data = detail::readFileRange(rawPath, 0, needBytes);
-  volume.voxels.resize(count);
-  detail::decodeSamples(data.data(), count, type, bigEndian, volume.voxels.data());
+  run.file = rawPath;
+  run.type = type;
+  run.bigEndian = bigEndian;
+  return run;
+}
+
+}  // namespace detail
+
+Volume readRawVolume(const std::filesystem::path& jsonSidecar) {
+  detail::RawSampleRun run = detail::rawSidecarSampleRun(jsonSidecar);
+  Volume volume = std::move(run.geometry);
+  volume.voxels = detail::readRunBox(run, glm::ivec3(0), volume.dims);
   return volume;
 }
 

@@ -32,10 +32,17 @@ double defaultUnitDistance(const Bounds3& bounds) {
   return diagonal > 0.0 && std::isfinite(diagonal) ? kDefaultUnitDistanceFraction * diagonal : 1.0;
 }
 
+// The range of the values that are not NaN (NaN does not order, so a minmax over it would depend
+// on where it lies; a volume read in parts on several ranks must get the same range).
 std::pair<double, double> valueRange(const std::vector<float>& values) {
-  if (values.empty()) return {0.0, 1.0};
-  const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
-  return {*lo, *hi};
+  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  for (const float v : values) {
+    if (std::isnan(v)) continue;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  if (!(lo <= hi)) return {0.0, 1.0};
+  return {lo, hi};
 }
 
 // A reader holds at least the file's bytes at some point (whole-file reads, or the data range
@@ -131,6 +138,18 @@ SceneData volumeSceneData(std::shared_ptr<const Volume> volume, const Scene& sce
   const auto [lo, hi] = valueRange(volume->voxels);
   data.transferFunction = sceneTransferFunction(scene, lo, hi, data.bounds);
   data.volume = std::move(volume);
+  return data;
+}
+
+SceneData volumeSceneLayout(const Volume& geometry, double lo, double hi, const Scene& scene) {
+  if (!scene.field.empty() && scene.field != geometry.fieldName) {
+    throwAtKey(scene.sourceName, "field",
+               "no field named '" + scene.field + "' (have: " + geometry.fieldName + ")");
+  }
+  SceneData data;
+  data.bounds = volumeBounds(geometry);
+  if (!(lo <= hi)) lo = 0.0, hi = 1.0;
+  data.transferFunction = sceneTransferFunction(scene, lo, hi, data.bounds);
   return data;
 }
 

@@ -28,6 +28,11 @@ SceneData volumeSceneData(std::shared_ptr<const Volume> volume, const Scene& sce
 // function or the default over the voxel range, and the bounds.
 SceneData volumeSceneData(Volume volume, const Scene& scene, std::size_t maxMemoryBytes);
 
+// The same for a volume held in parts (distributed data mode): its geometry (no voxels) and the
+// range [lo, hi] of its values that are not NaN (lo > hi: it has none) give the bounds and the
+// transfer function volumeSceneData would; `volume` stays empty.
+SceneData volumeSceneLayout(const Volume& geometry, double lo, double hi, const Scene& scene);
+
 // The scene `volflow render` draws without a scene file: the SPX-style mesh, framed.
 Scene builtInScene();
 // The built-in scene's data without reading any file.

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -68,6 +69,24 @@ std::size_t parseAsciiSamples(std::string_view text, std::size_t count, float* o
 // Expands a printf-like pattern holding one %d (optionally %0Nd or %Nd, and %% for '%') for
 // `index`; returns false when the pattern is not of that form.
 bool formatNumberedName(std::string_view pattern, long long index, std::string& out);
+
+// Where a file keeps a volume's samples as one uncompressed run, x fastest, so that a sub-box can
+// be read without the rest (VolumeBoxReader).
+struct RawSampleRun {
+  Volume geometry;  // dims, spacing, origin, source type and field name; no voxels
+  std::filesystem::path file;
+  std::uintmax_t offset = 0;  // of the first sample; the file holds all of them from there
+  SampleType type = SampleType::F32;
+  bool bigEndian = false;
+};
+// Per format, from the header alone: the run, or nullopt when the samples are not one raw run
+// (compressed, ascii or hex, several files or pieces). A bad header throws as the whole-volume
+// reader does.
+std::optional<RawSampleRun> nrrdSampleRun(const std::filesystem::path& path);
+std::optional<RawSampleRun> vtiSampleRun(const std::filesystem::path& path);
+RawSampleRun rawSidecarSampleRun(const std::filesystem::path& jsonSidecar);
+// The samples [lo, lo + dims) of a run as floats, x fastest.
+std::vector<float> readRunBox(const RawSampleRun& run, glm::ivec3 lo, glm::ivec3 dims);
 
 // Line number (1-based) of byte `offset` in text.
 long long lineOfOffset(std::string_view text, std::size_t offset);

@@ -440,9 +440,19 @@ void writeVtuMesh(const TetMesh& mesh, const std::filesystem::path& path,
   target.commit();
 }
 
-Volume readVtiVolume(const std::filesystem::path& path) {
-  VtkXmlFile file(path);
-  parseVtkXml(file, "ImageData");
+namespace {
+
+// An ImageData's grid, as its attributes give it.
+struct VtiGrid {
+  pugi::xml_node image;
+  std::array<long long, 6> whole{};
+  std::array<long long, 3> dims{};
+  Volume geometry;  // dims, spacing, origin; no voxels
+  std::size_t voxelCount = 0;
+};
+
+VtiGrid vtiGrid(const VtkXmlFile& file) {
+  VtiGrid grid;
   const pugi::xml_node image = file.root.child("ImageData");
   if (!image) file.failAtNode(file.root, "no <ImageData> element");
   const std::array<long long, 6> whole = extentAttribute(file, image, "WholeExtent");
@@ -463,7 +473,44 @@ Volume readVtiVolume(const std::filesystem::path& path) {
   for (int axis = 0; axis < 3; ++axis) dims[axis] = whole[2 * axis + 1] - whole[2 * axis] + 1;
   const long long line =
       file.lineAt(static_cast<std::size_t>(std::max<std::ptrdiff_t>(image.offset_debug(), 0)));
-  const std::size_t voxelCount = detail::checkedVoxelCount(dims, sizeof(float), file.name, line);
+  grid.image = image;
+  grid.whole = whole;
+  grid.dims = dims;
+  grid.voxelCount = detail::checkedVoxelCount(dims, sizeof(float), file.name, line);
+  Volume& volume = grid.geometry;
+  volume.dims = {static_cast<int>(dims[0]), static_cast<int>(dims[1]), static_cast<int>(dims[2])};
+  volume.spacing = {spacing[0], spacing[1], spacing[2]};
+  volume.origin = {origin[0] + static_cast<double>(whole[0]) * spacing[0],
+                   origin[1] + static_cast<double>(whole[2]) * spacing[1],
+                   origin[2] + static_cast<double>(whole[4]) * spacing[2]};
+  return grid;
+}
+
+// The piece's array of the volume: the one PointData names as Scalars, else its first array of
+// one component.
+pugi::xml_node chosenPointArray(const VtkXmlFile& file, const pugi::xml_node& piece) {
+  const pugi::xml_node pointData = piece.child("PointData");
+  const std::string wanted = pointData.attribute("Scalars").as_string();
+  pugi::xml_node chosen;
+  for (const pugi::xml_node& node : pointData.children("DataArray")) {
+    const bool named = !wanted.empty() && wanted == node.attribute("Name").as_string();
+    if (named || (!chosen && node.attribute("NumberOfComponents").as_llong(1) == 1)) chosen = node;
+    if (named) break;
+  }
+  if (!chosen) file.failAtNode(piece, "Piece has no one-component PointData array");
+  return chosen;
+}
+
+}  // namespace
+
+Volume readVtiVolume(const std::filesystem::path& path) {
+  VtkXmlFile file(path);
+  parseVtkXml(file, "ImageData");
+  const VtiGrid grid = vtiGrid(file);
+  const pugi::xml_node image = grid.image;
+  const std::array<long long, 6>& whole = grid.whole;
+  const std::array<long long, 3>& dims = grid.dims;
+  const std::size_t voxelCount = grid.voxelCount;
 
   // Decode every piece before allocating the volume, so its size is backed by real data.
   struct PieceData {
@@ -482,17 +529,7 @@ Volume readVtiVolume(const std::filesystem::path& path) {
       }
       count *= static_cast<std::size_t>(extent[2 * axis + 1] - extent[2 * axis] + 1);
     }
-    const pugi::xml_node pointData = piece.child("PointData");
-    const std::string wanted = pointData.attribute("Scalars").as_string();
-    pugi::xml_node chosen;
-    for (const pugi::xml_node& node : pointData.children("DataArray")) {
-      const bool named = !wanted.empty() && wanted == node.attribute("Name").as_string();
-      if (named || (!chosen && node.attribute("NumberOfComponents").as_llong(1) == 1))
-        chosen = node;
-      if (named) break;
-    }
-    if (!chosen) file.failAtNode(piece, "Piece has no one-component PointData array");
-    PieceData data{extent, decodeDataArray(file, chosen, count, 1)};
+    PieceData data{extent, decodeDataArray(file, chosenPointArray(file, piece), count, 1)};
     if (fieldName.empty()) fieldName = data.array.name;
     covered += count;
     if (covered > voxelCount)
@@ -504,12 +541,7 @@ Volume readVtiVolume(const std::filesystem::path& path) {
                                std::to_string(voxelCount));
   }
 
-  Volume volume;
-  volume.dims = {static_cast<int>(dims[0]), static_cast<int>(dims[1]), static_cast<int>(dims[2])};
-  volume.spacing = {spacing[0], spacing[1], spacing[2]};
-  volume.origin = {origin[0] + static_cast<double>(whole[0]) * spacing[0],
-                   origin[1] + static_cast<double>(whole[2]) * spacing[1],
-                   origin[2] + static_cast<double>(whole[4]) * spacing[2]};
+  Volume volume = grid.geometry;
   volume.fieldName = fieldName.empty() ? "scalars" : fieldName;
   volume.sourceType = detail::closestScalarType(pieces.front().array.declaredType);
   volume.voxels.resize(voxelCount);
@@ -534,5 +566,65 @@ Volume readVtiVolume(const std::filesystem::path& path) {
   }
   return volume;
 }
+
+namespace detail {
+
+std::optional<RawSampleRun> vtiSampleRun(const std::filesystem::path& path) {
+  // The XML up to the appended data's '_' marker, read in growing pieces.
+  const std::uintmax_t size = fileSizeOrThrow(path);
+  std::size_t want = std::size_t{1} << 20;
+  while (true) {
+    const auto n = static_cast<std::size_t>(std::min<std::uintmax_t>(size, want));
+    VtkXmlFile head(path, n);
+    const std::string_view text = head.buffer.text();
+    const std::size_t tag = text.find("<AppendedData");
+    const std::size_t tagEnd = tag == std::string_view::npos ? tag : text.find('>', tag);
+    std::size_t marker = tagEnd == std::string_view::npos ? tagEnd : tagEnd + 1;
+    while (marker < text.size() && TextCursor::isSpace(text[marker])) ++marker;
+    if (n < size && marker >= text.size()) {
+      want *= 4;
+      continue;
+    }
+    if (tag == std::string_view::npos) return std::nullopt;  // no appended data
+    parseVtkXml(head, "ImageData");
+    const VtiGrid grid = vtiGrid(head);
+    const auto pieces = grid.image.children("Piece");
+    if (std::distance(pieces.begin(), pieces.end()) != 1) return std::nullopt;
+    const pugi::xml_node piece = *pieces.begin();
+    const std::array<long long, 6> extent = extentAttribute(head, piece, "Extent");
+    if (extent != grid.whole) return std::nullopt;
+    const pugi::xml_node array = chosenPointArray(head, piece);
+    const std::optional<SampleType> type = sampleTypeOf(array.attribute("type").as_string());
+    if (std::string_view(array.attribute("format").as_string()) != "appended" ||
+        !head.hasAppended || head.appendedBase64 || head.zlib || !type ||
+        array.attribute("NumberOfComponents").as_llong(1) != 1) {
+      return std::nullopt;
+    }
+    const long long offset = array.attribute("offset").as_llong(-1);
+    if (offset < 0) return std::nullopt;
+    // The block: its byte count (UInt32 or UInt64), then the samples.
+    const std::uintmax_t block = head.appendedBegin + static_cast<std::uintmax_t>(offset);
+    const std::size_t headerBytes = head.headerUInt64 ? 8 : 4;
+    const std::uintmax_t dataBytes = grid.voxelCount * sampleBytes(*type);
+    if (block + headerBytes + dataBytes > size) return std::nullopt;  // readVolume says why
+    const std::vector<unsigned char> count = readFileRange(path, block, headerBytes);
+    std::uint64_t stored = 0;
+    decodeIntegers(count.data(), 1, head.headerUInt64 ? SampleType::U64 : SampleType::U32,
+                   head.bigEndian, &stored);
+    if (stored != dataBytes) return std::nullopt;
+    RawSampleRun run;
+    run.geometry = grid.geometry;
+    const std::string name = array.attribute("Name").as_string();
+    run.geometry.fieldName = name.empty() ? "scalars" : name;
+    run.geometry.sourceType = closestScalarType(*type);
+    run.file = path;
+    run.offset = block + headerBytes;
+    run.type = *type;
+    run.bigEndian = head.bigEndian;
+    return run;
+  }
+}
+
+}  // namespace detail
 
 }  // namespace vf

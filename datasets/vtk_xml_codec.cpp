@@ -7,7 +7,6 @@
 #include <optional>
 
 namespace vf::detail {
-namespace {
 
 std::optional<SampleType> sampleTypeOf(std::string_view name) {
   if (name == "Int8" || name == "Char") return SampleType::I8;
@@ -22,6 +21,8 @@ std::optional<SampleType> sampleTypeOf(std::string_view name) {
   if (name == "Float64") return SampleType::F64;
   return std::nullopt;
 }
+
+namespace {
 
 // Base64 decoded on demand, group by group; a group may carry '=' padding anywhere, because VTK
 // encodes the header of a compressed array apart from its blocks. Positions are indices into

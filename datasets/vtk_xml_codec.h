@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -37,6 +38,9 @@ struct VtkXmlFile {
   std::size_t appendedEnd = 0;
 
   explicit VtkXmlFile(const std::filesystem::path& path) : name(path.string()), buffer(path) {}
+  // The file's first `maxBytes` only (its XML, for a file whose appended data is read apart).
+  VtkXmlFile(const std::filesystem::path& path, std::size_t maxBytes)
+      : name(path.string()), buffer(path, maxBytes) {}
 
   long long lineAt(std::size_t offset) const { return lineOfOffset(buffer.text(), offset); }
   [[noreturn]] void failAt(std::size_t offset, const std::string& message) const {
@@ -47,6 +51,9 @@ struct VtkXmlFile {
     throwAtLine(name, offset >= 0 ? lineAt(static_cast<std::size_t>(offset)) : 0, message);
   }
 };
+
+// The sample type of a DataArray's type attribute (Int8 ... Float64).
+std::optional<SampleType> sampleTypeOf(std::string_view name);
 
 // Parses the XML part of the file and checks that its VTKFile type is expectedType. The XML
 // handed to pugixml stops at the <AppendedData> start tag and is closed artificially.

@@ -1,15 +1,21 @@
-// Data mode for volumes: rank 0 reads the volume, splits the brick grid by a k-d tree into one
-// box of whole bricks per rank (balanced by the bricks' non-empty voxels), and sends every rank
-// the voxels its bricks hold (the box plus the one-voxel halo). Each rank builds the global brick
-// grid's geometry but fills only its bricks, casts them with the bricks method's own passes, and
-// the ranks composite the sub-images in the global visibility order (exact or sepia), which makes
-// the frame bit for bit the single-node `--blend pipeline` frame.
+// Data mode for volumes: the brick grid is split by a k-d tree into one box of whole bricks per
+// rank (balanced by the bricks' non-empty voxels), and every rank gets the voxels its bricks hold
+// (the box plus the one-voxel halo): from the file itself when its samples lie in one raw run
+// (each rank surveys a slab of planes for the weights, then reads its box), or from rank 0, which
+// reads the whole volume (compressed, ASCII and other files) and sends each rank its box. Each rank
+// builds the global brick grid's geometry but fills only its bricks, casts them with the bricks
+// method's own passes, and the ranks composite the sub-images in the global visibility order (exact
+// or sepia), which makes the frame bit for bit the single-node `--blend pipeline` frame.
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <stdexcept>
 
 #include <glm/common.hpp>
 
+#include "datasets/scene_loader.h"
+#include "datasets/volume_io.h"
 #include "distributed/compositor.h"
 #include "distributed/kd_split.h"
 #include "distributed/rank_renderers.h"
@@ -29,33 +35,96 @@ Volume geometryOf(glm::ivec3 dims, glm::dvec3 spacing, glm::dvec3 origin) {
   return v;
 }
 
+// The range of a brick's finite voxels (lo > hi: none).
+struct ValueSpan {
+  float lo = std::numeric_limits<float>::infinity();
+  float hi = -std::numeric_limits<float>::infinity();
+  void add(float v) {
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  void merge(const ValueSpan& other) {
+    lo = std::min(lo, other.lo);
+    hi = std::max(hi, other.hi);
+  }
+};
+
+// Per brick, over the whole volume in memory.
+std::vector<ValueSpan> brickSpans(const detail::BrickGrid& grid, const Volume& volume) {
+  std::vector<ValueSpan> spans(grid.bricks.size());
+  if (grid.emptyBox) return spans;
+  for (std::size_t b = 0; b < grid.bricks.size(); ++b) {
+    const detail::Brick& brick = grid.bricks[b];
+    for (int k = 0; k < brick.dataDims.z; ++k) {
+      for (int j = 0; j < brick.dataDims.y; ++j) {
+        for (int i = 0; i < brick.dataDims.x; ++i) {
+          const float v = volume.at(brick.dataLo.x + i, brick.dataLo.y + j, brick.dataLo.z + k);
+          if (std::isfinite(v)) spans[b].add(v);
+        }
+      }
+    }
+  }
+  return spans;
+}
+
 // Per brick: its region's voxel count when the transfer function shows some of its values, a
 // hundredth of it when not (an empty brick is skipped, nearly free).
-std::vector<double> brickWeights(const detail::BrickGrid& grid, const Volume& volume,
+std::vector<double> brickWeights(const detail::BrickGrid& grid, const std::vector<ValueSpan>& spans,
                                  const TransferFunction& tf) {
   std::vector<double> weights;
-  for (const detail::Brick& b : grid.bricks) {
-    float lo = std::numeric_limits<float>::infinity();
-    float hi = -std::numeric_limits<float>::infinity();
-    if (!grid.emptyBox) {
-      for (int k = 0; k < b.dataDims.z; ++k) {
-        for (int j = 0; j < b.dataDims.y; ++j) {
-          for (int i = 0; i < b.dataDims.x; ++i) {
-            const float v = volume.at(b.dataLo.x + i, b.dataLo.y + j, b.dataLo.z + k);
-            if (std::isfinite(v)) {
-              lo = std::min(lo, v);
-              hi = std::max(hi, v);
-            }
+  for (std::size_t b = 0; b < grid.bricks.size(); ++b) {
+    const detail::Brick& brick = grid.bricks[b];
+    const glm::dvec3 region(glm::max(brick.hi - brick.lo, glm::ivec3(1)));
+    const double voxels = region.x * region.y * region.z;
+    const bool visible =
+        spans[b].lo <= spans[b].hi && tf.maxOpacity(spans[b].lo, spans[b].hi) > 0.0;
+    weights.push_back(visible ? voxels : 0.01 * voxels);
+  }
+  return weights;
+}
+
+// A volume read in parts, before the split: every rank reads a slab of whole planes (a few
+// megabytes at a time) and notes each brick's finite range and the range of the values that are
+// not NaN, which rank 0 merges into the bricks' weights and the transfer function's range.
+struct Survey {
+  std::vector<ValueSpan> bricks;
+  ValueSpan values;  // every value but NaN
+  std::int64_t bytesRead = 0;
+};
+
+Survey surveySlab(const detail::BrickGrid& grid, const VolumeBoxReader& reader, int z0, int z1) {
+  Survey survey;
+  survey.bricks.resize(grid.bricks.size());
+  const glm::ivec3 dims = reader.geometry().dims;
+  const std::size_t plane = static_cast<std::size_t>(dims.x) * static_cast<std::size_t>(dims.y);
+  constexpr std::size_t kChunkBytes = std::size_t{16} << 20;
+  const int planes = static_cast<int>(std::max<std::size_t>(1, kChunkBytes / (plane * 4)));
+  for (int z = z0; z < z1; z += planes) {
+    const int n = std::min(planes, z1 - z);
+    const std::vector<float> chunk = reader.readBox({0, 0, z}, {dims.x, dims.y, n});
+    survey.bytesRead += static_cast<std::int64_t>(chunk.size() * reader.sampleBytes());
+    for (const float v : chunk) {
+      if (!std::isnan(v)) survey.values.add(v);
+    }
+    if (grid.emptyBox) continue;
+    for (std::size_t b = 0; b < grid.bricks.size(); ++b) {
+      const detail::Brick& brick = grid.bricks[b];
+      const int k0 = std::max(z, brick.dataLo.z);
+      const int k1 = std::min(z + n, brick.dataLo.z + brick.dataDims.z);
+      for (int k = k0; k < k1; ++k) {
+        for (int j = 0; j < brick.dataDims.y; ++j) {
+          const float* row = &chunk[static_cast<std::size_t>(brick.dataLo.x) +
+                                    static_cast<std::size_t>(dims.x) *
+                                        static_cast<std::size_t>(brick.dataLo.y + j) +
+                                    plane * static_cast<std::size_t>(k - z)];
+          for (int i = 0; i < brick.dataDims.x; ++i) {
+            if (std::isfinite(row[i])) survey.bricks[b].add(row[i]);
           }
         }
       }
     }
-    const glm::dvec3 region(glm::max(b.hi - b.lo, glm::ivec3(1)));
-    const double voxels = region.x * region.y * region.z;
-    const bool visible = lo <= hi && tf.maxOpacity(lo, hi) > 0.0;
-    weights.push_back(visible ? voxels : 0.01 * voxels);
   }
-  return weights;
+  return survey;
 }
 
 // The voxels the bricks of a box hold: [lo, lo + dims).
@@ -187,88 +256,166 @@ class DataModeRenderer final : public RankRenderer {
 
 }  // namespace
 
-DataModeSetup setUpDataMode(Communicator& comm, const SceneData* rootData,
+DataModeSetup setUpDataMode(Communicator& comm, const DataModeInput& input,
                             const RenderOptions& options, RunStats& setupStats) {
   const int me = comm.rank();
+  const int ranks = comm.size();
   const glm::ivec3 counts(options.bricks.bricksX, options.bricks.bricksY, options.bricks.bricksZ);
   const Stopwatch watch;
+  DataModeSetup out;
+
+  // Rank 0 decides how the voxels travel: every rank reads its box from the file, or rank 0
+  // reads the whole volume and sends the boxes. A rank that cannot follow fails the phase.
+  ByteWriter choice;
+  choice.put<std::uint8_t>(me == 0 && input.boxReader != nullptr ? 1 : 0);
+  const Bytes choiceMessage = broadcastFromRoot(comm, choice.take());
+  ByteReader chosen(choiceMessage);
+  const bool inParts = chosen.get<std::uint8_t>() != 0;
+  runPhase(comm, "distribute", [&] {
+    if (inParts && input.boxReader == nullptr) {
+      throw DataError(
+          "the volume file cannot be read in parts here but can on rank 0: the ranks see "
+          "different files");
+    }
+  });
+
+  // In parts: every rank surveys a slab of planes for the bricks' weights and the value range.
+  std::optional<Volume> geometry;
+  std::vector<Bytes> surveys;
+  if (inParts) {
+    geometry = input.boxReader->geometry();
+    Bytes mine;
+    runPhase(comm, "survey", [&] {
+      const detail::BrickGrid layout = detail::layoutBricks(*geometry, counts, options.bricks.halo);
+      const int z0 = static_cast<int>(static_cast<long long>(geometry->dims.z) * me / ranks);
+      const int z1 = static_cast<int>(static_cast<long long>(geometry->dims.z) * (me + 1) / ranks);
+      const Survey survey = surveySlab(layout, *input.boxReader, z0, z1);
+      out.fileBytesRead += survey.bytesRead;
+      ByteWriter w;
+      w.put(geometry->dims);
+      w.put(survey.values);
+      w.putArray(survey.bricks.data(), survey.bricks.size());
+      mine = w.take();
+    });
+    surveys = gatherToRoot(comm, std::move(mine));
+  }
 
   // Rank 0: the split and the voxel range of every rank's part.
   Bytes header;
   std::vector<PartRange> ranges;
   runPhase(comm, "distribute", [&] {
     if (me != 0) return;
-    const Volume& volume = *rootData->volume;
-    const detail::BrickGrid layout = detail::layoutBricks(volume, counts, options.bricks.halo);
-    const KdSplit split = splitBricks(
-        layout.counts, brickWeights(layout, volume, rootData->transferFunction), comm.size());
+    SceneData layoutData;
+    const SceneData* data = input.rootData;
+    std::vector<ValueSpan> spans;
+    if (inParts) {
+      ValueSpan values;
+      for (int r = 0; r < ranks; ++r) {
+        ByteReader reader(surveys[static_cast<std::size_t>(r)]);
+        if (reader.get<glm::ivec3>() != geometry->dims) {
+          throw DataError("rank " + std::to_string(r) +
+                          " read a volume of other dims than rank 0: the ranks see different "
+                          "files");
+        }
+        values.merge(reader.get<ValueSpan>());
+        const std::vector<ValueSpan> bricks = reader.getArray<ValueSpan>();
+        spans.resize(bricks.size());
+        for (std::size_t b = 0; b < bricks.size(); ++b) spans[b].merge(bricks[b]);
+      }
+      layoutData = volumeSceneLayout(*geometry, values.lo, values.hi, *input.scene);
+      data = &layoutData;
+    } else {
+      const Volume& whole = *input.rootData->volume;
+      geometry = geometryOf(whole.dims, whole.spacing, whole.origin);
+    }
+    const detail::BrickGrid layout = detail::layoutBricks(*geometry, counts, options.bricks.halo);
+    if (!inParts) spans = brickSpans(layout, *input.rootData->volume);
+    const KdSplit split =
+        splitBricks(layout.counts, brickWeights(layout, spans, data->transferFunction), ranks);
     ByteWriter w;
-    w.put(volume.dims);
-    w.put(volume.spacing);
-    w.put(volume.origin);
-    w.put(rootData->bounds);
-    putTransferFunction(w, rootData->transferFunction);
+    w.put(geometry->dims);
+    w.put(geometry->spacing);
+    w.put(geometry->origin);
+    w.put(data->bounds);
+    putTransferFunction(w, data->transferFunction);
     putSplit(w, split);
     header = w.take();
-    for (int r = 0; r < comm.size(); ++r) {
+    for (int r = 0; r < ranks; ++r) {
       ranges.push_back(partOf(layout, split.boxes[static_cast<std::size_t>(r)]));
     }
   });
   header = broadcastFromRoot(comm, std::move(header));
-  // One part at a time, so that rank 0 holds the volume and one part at once.
-  auto partMessage = [&](int r) {
-    const PartRange& range = ranges[static_cast<std::size_t>(r)];
-    ByteWriter p;
-    p.put(range.lo);
-    p.put(range.dims);
-    const Volume part = cutPart(*rootData->volume, range);
-    p.putArray(part.voxels.data(), part.voxels.size());
-    return p.take();
-  };
-  Bytes myPart;
-  if (me == 0) {
-    for (int r = 1; r < comm.size(); ++r) {
-      comm.send(r, kTagData, partMessage(r));
-      comm.flush();
+  ByteReader h(header);
+  const glm::ivec3 dims = h.get<glm::ivec3>();
+  const glm::dvec3 spacing = h.get<glm::dvec3>();
+  const glm::dvec3 origin = h.get<glm::dvec3>();
+  out.shared.bounds = h.get<Bounds3>();
+  out.shared.transferFunction = getTransferFunction(h);
+  KdSplit split = getSplit(h);
+  out.voxels = static_cast<std::int64_t>(dims.x) * dims.y * dims.z;
+  detail::BrickGrid grid =
+      detail::layoutBricks(geometryOf(dims, spacing, origin), counts, options.bricks.halo);
+  const BrickBox& box = split.boxes[static_cast<std::size_t>(me)];
+  std::vector<char> mine(grid.bricks.size(), 0);
+  std::int64_t held = 0;
+  for (std::size_t i = 0; i < grid.bricks.size(); ++i) {
+    mine[i] = box.contains(grid.bricks[i].cell) ? 1 : 0;
+    if (mine[i]) {
+      const glm::ivec3 d = grid.bricks[i].dataDims;
+      held += static_cast<std::int64_t>(d.x) * d.y * d.z * static_cast<std::int64_t>(sizeof(float));
     }
-    myPart = partMessage(0);
-  } else {
-    myPart = comm.receive(0, kTagData);
   }
-
-  DataModeSetup out;
-  runPhase(comm, "setup", [&] {
-    ByteReader h(header);
-    const glm::ivec3 dims = h.get<glm::ivec3>();
-    const glm::dvec3 spacing = h.get<glm::dvec3>();
-    const glm::dvec3 origin = h.get<glm::dvec3>();
-    out.shared.bounds = h.get<Bounds3>();
-    out.shared.transferFunction = getTransferFunction(h);
-    KdSplit split = getSplit(h);
-    ByteReader p(myPart);
-    const glm::ivec3 partLo = p.get<glm::ivec3>();
-    const glm::ivec3 partDims = p.get<glm::ivec3>();
-    Volume part = geometryOf(partDims, spacing, origin);
-    part.voxels = p.getArray<float>();
-    myPart = Bytes();
-    out.rankVolumeBytes = static_cast<std::int64_t>(part.bytes());
-
-    detail::BrickGrid grid =
-        detail::layoutBricks(geometryOf(dims, spacing, origin), counts, options.bricks.halo);
-    const BrickBox& box = split.boxes[static_cast<std::size_t>(me)];
-    std::vector<char> mine(grid.bricks.size(), 0);
-    std::int64_t held = 0;
-    for (std::size_t i = 0; i < grid.bricks.size(); ++i) {
-      mine[i] = box.contains(grid.bricks[i].cell) ? 1 : 0;
-      if (mine[i]) {
-        const glm::ivec3 d = grid.bricks[i].dataDims;
-        held +=
-            static_cast<std::int64_t>(d.x) * d.y * d.z * static_cast<std::int64_t>(sizeof(float));
-      }
-    }
-    checkMemoryBudget(static_cast<std::size_t>(out.rankVolumeBytes + held), options.maxMemoryBytes,
+  const PartRange range = partOf(grid, box);
+  const std::int64_t partBytes = static_cast<std::int64_t>(range.dims.x) * range.dims.y *
+                                 range.dims.z * static_cast<std::int64_t>(sizeof(float));
+  auto checkBudget = [&] {
+    checkMemoryBudget(static_cast<std::size_t>(partBytes + held), options.maxMemoryBytes,
                       "rank " + std::to_string(me) + ": its box of the volume and its bricks");
-    detail::fillBricks(grid, part, partLo, &mine);
+  };
+
+  Volume part = geometryOf(range.dims, spacing, origin);
+  if (inParts) {
+    // Every rank reads its own box (with the halo) from the file.
+    runPhase(comm, "read", [&] {
+      checkBudget();
+      part.voxels = input.boxReader->readBox(range.lo, range.dims);
+      out.fileBytesRead +=
+          static_cast<std::int64_t>(part.voxels.size() * input.boxReader->sampleBytes());
+    });
+  } else {
+    // One part at a time, so that rank 0 holds the volume and one part at once.
+    auto partMessage = [&](int r) {
+      const PartRange& rr = ranges[static_cast<std::size_t>(r)];
+      ByteWriter p;
+      p.put(rr.lo);
+      p.put(rr.dims);
+      const Volume cut = cutPart(*input.rootData->volume, rr);
+      p.putArray(cut.voxels.data(), cut.voxels.size());
+      return p.take();
+    };
+    Bytes myPart;
+    if (me == 0) {
+      for (int r = 1; r < ranks; ++r) {
+        comm.send(r, kTagData, partMessage(r));
+        comm.flush();
+      }
+      myPart = partMessage(0);
+    } else {
+      myPart = comm.receive(0, kTagData);
+    }
+    runPhase(comm, "setup", [&] {
+      checkBudget();
+      ByteReader p(myPart);
+      if (p.get<glm::ivec3>() != range.lo || p.get<glm::ivec3>() != range.dims) {
+        throw std::logic_error("distributed: a part arrived with another box than the split's");
+      }
+      part.voxels = p.getArray<float>();
+    });
+  }
+  out.rankVolumeBytes = static_cast<std::int64_t>(part.bytes());
+
+  runPhase(comm, "setup", [&] {
+    detail::fillBricks(grid, part, range.lo, &mine);
     part = Volume();
     detail::BricksSetup setup =
         detail::makeBricksSetup(std::move(grid), out.shared.transferFunction, options.bricks);

@@ -1,8 +1,10 @@
 #include "distributed/rank_render.h"
 
 #include <memory>
+#include <optional>
 
 #include "datasets/scene_loader.h"
+#include "datasets/volume_io.h"
 #include "distributed/communicator.h"
 #include "distributed/mpi_runtime.h"
 #include "distributed/rank_renderers.h"
@@ -85,6 +87,7 @@ void renderOnRanks(const RankRequest& request,
                           (request.builtInScene || !request.scene.meshPath.empty());
     TetMesh meshShare;
 
+    std::optional<VolumeBoxReader> boxReader;
     const Stopwatch loadWatch;
     runPhase(comm, "load", [&] {
       checkDistributable(request.scene, request.builtInScene, options);
@@ -94,7 +97,10 @@ void renderOnRanks(const RankRequest& request,
       }
       if (options.distribute == DistributeMode::Data) {
         checkOptionsRead(options, DataKind::Volume);  // makeRenderer checks in image mode
-        if (me != 0) return;                          // rank 0 reads
+        // Every rank reads its box when the file allows it (the header only, here); else rank 0
+        // reads the whole volume.
+        boxReader = VolumeBoxReader::open(request.scene.volumePath);
+        if (boxReader || me != 0) return;
       }
       data = request.builtInScene ? loadBuiltInData(request.scene, options.maxMemoryBytes)
                                   : loadSceneData(request.scene, options.maxMemoryBytes);
@@ -121,11 +127,15 @@ void renderOnRanks(const RankRequest& request,
       row.redistributionBytesReceived = setup.bytesReceived;
       share = std::move(setup.renderer);
     } else if (options.distribute == DistributeMode::Data) {
-      DataModeSetup setup =
-          setUpDataMode(comm, me == 0 ? &data : nullptr, options, result.setupStats);
-      if (data.volume) result.voxels = static_cast<std::int64_t>(data.volume->voxels.size());
+      DataModeInput input;
+      input.rootData = me == 0 && !boxReader ? &data : nullptr;
+      input.boxReader = boxReader ? &*boxReader : nullptr;
+      input.scene = &request.scene;
+      DataModeSetup setup = setUpDataMode(comm, input, options, result.setupStats);
+      result.voxels = setup.voxels;
       data = std::move(setup.shared);  // the whole volume is no longer needed
       row.rankVolumeBytes = setup.rankVolumeBytes;
+      row.fileBytesRead = setup.fileBytesRead;
       share = std::move(setup.renderer);
     } else {
       runPhase(comm, "setup", [&] {

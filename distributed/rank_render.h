@@ -25,6 +25,7 @@ struct RankStatsRow {
   std::int64_t messagesSent = 0;
   std::int64_t peakResidentBytes = 0;
   std::int64_t rankVolumeBytes = 0;  // data mode: the voxels of its box (with the halo)
+  std::int64_t fileBytesRead = 0;    // data mode, a file read in parts: bytes it read from it
   std::int64_t tiles = 0;            // image mode: tiles rendered, summed over the frames
   // Mesh data mode: the cells whose centroid lies in its box, the cells it holds (with the
   // duplicated ones that cross into the box), and the bytes of cells other ranks sent it.

@@ -12,6 +12,7 @@
 #include <functional>
 #include <memory>
 
+#include "datasets/volume_io.h"
 #include "distributed/communicator.h"
 #include "engine/image.h"
 #include "engine/mesh.h"
@@ -38,17 +39,25 @@ std::unique_ptr<RankRenderer> makeImageModeRenderer(const Communicator& comm,
                                                     const SceneData& data,
                                                     const RenderOptions& options);
 
-// Data mode. Collective: rank 0 passes the loaded scene data (a volume), the others null; rank 0
-// splits the bricks, sends every rank its box of voxels (with the halo) and the transfer
-// function, and frees the whole volume. Checks its phases on every rank ("distribute",
-// "setup"). Every rank returns its renderer; `bounds` and `transferFunction` of `shared` are
-// filled in on every rank.
+// Data mode. Collective: the brick grid is split into one box per rank, and every rank gets
+// its box of voxels (with the halo) and the transfer function; `bounds` and `transferFunction` of
+// `shared` are filled in on every rank. The voxels come from the file on every rank when rank 0
+// has a `boxReader` (every rank reads a slab for the bricks' weights and the value range, then
+// its box), else from rank 0's loaded volume (`rootData`), which it cuts and sends. Checks its
+// phases on every rank ("distribute", "survey", "read", "setup").
+struct DataModeInput {
+  const SceneData* rootData = nullptr;         // rank 0, when it read the whole volume
+  const VolumeBoxReader* boxReader = nullptr;  // every rank, for a file read in parts
+  const Scene* scene = nullptr;                // the transfer function of a volume read in parts
+};
 struct DataModeSetup {
   std::unique_ptr<RankRenderer> renderer;
   SceneData shared;                  // bounds and transfer function only (no voxels)
   std::int64_t rankVolumeBytes = 0;  // the voxels this rank holds
+  std::int64_t fileBytesRead = 0;    // read in parts: the bytes this rank read from the file
+  std::int64_t voxels = 0;           // of the whole volume
 };
-DataModeSetup setUpDataMode(Communicator& comm, const SceneData* rootData,
+DataModeSetup setUpDataMode(Communicator& comm, const DataModeInput& input,
                             const RenderOptions& options, RunStats& setupStats);
 
 // Data mode for meshes, loading: this rank's share of the cells, with only the scene's field:

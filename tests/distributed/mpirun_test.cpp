@@ -5,6 +5,8 @@
 // hang fails the test instead of blocking.
 #include <sys/wait.h>
 #include <array>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -12,6 +14,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "engine/image.h"
 #include "engine/image_io.h"
@@ -59,9 +62,11 @@ test::CommandResult mpirun(int ranks, const std::string& args) {
   return runShell(kMpirun + "-np " + std::to_string(ranks) + " " + kVolflow + args);
 }
 
-// A 23x19x17 float volume: two blobs in an empty box, so that some bricks are empty.
+// A 23x19x17 float volume: two blobs in an empty box, so that some bricks are empty. The scene
+// reads `volumeFile` (blobs.json, the raw file's sidecar, unless told otherwise).
 std::filesystem::path writeVolumeScene(const std::filesystem::path& dir, const std::string& name,
-                                       const std::string& extra) {
+                                       const std::string& extra,
+                                       const std::string& volumeFile = "blobs.json") {
   const int nx = 23, ny = 19, nz = 17;
   std::vector<float> v(static_cast<std::size_t>(nx) * ny * nz);
   std::size_t at = 0;
@@ -80,7 +85,8 @@ std::filesystem::path writeVolumeScene(const std::filesystem::path& dir, const s
   std::ofstream(dir / "blobs.json")
       << R"({"file": "blobs.raw", "dims": [23, 19, 17], "type": "f32", "spacing": [1, 1.2, 0.9]})";
   const auto scene = dir / name;
-  std::ofstream(scene) << R"({"volume": "blobs.json", "image": {"width": 61, "height": 47},
+  std::ofstream(scene) << R"({"volume": ")" << volumeFile
+                       << R"(", "image": {"width": 61, "height": 47},
     "transfer_function": {"color": [[0, 0.2, 0.4, 1], [1.2, 1, 0.6, 0.1]],
                           "opacity": [[0, 0], [0.05, 0], [0.6, 0.4], [1.2, 0.9]],
                           "unit_distance": 2.0}, )"
@@ -92,6 +98,49 @@ bool sameBits(const std::filesystem::path& a, const std::filesystem::path& b) {
   const Image x = readImage(a), y = readImage(b);
   return x.width == y.width && x.height == y.height &&
          std::memcmp(x.pixels.data(), y.pixels.data(), x.pixels.size() * sizeof(glm::vec4)) == 0;
+}
+
+std::string readText(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// The blobs of writeVolumeScene (blobs.raw) in the other formats: NRRD with attached and with
+// detached raw data, a .vti with appended raw data (read in parts), and ASCII NRRD (rank 0 reads
+// it whole).
+void writeBlobFormats(const std::filesystem::path& dir) {
+  const std::string raw = readText(dir / "blobs.raw");
+  const std::string nrrd =
+      "NRRD0004\ntype: float\ndimension: 3\nsizes: 23 19 17\nspacings: 1 1.2 0.9\n"
+      "endian: little\n";
+  std::ofstream(dir / "blobs.nrrd", std::ios::binary) << nrrd << "encoding: raw\n\n" << raw;
+  std::ofstream(dir / "blobs.nhdr", std::ios::binary)
+      << nrrd << "encoding: raw\ndata file: blobs.raw\n";
+  std::ofstream ascii(dir / "blobs_ascii.nrrd", std::ios::binary);
+  ascii << nrrd << "encoding: ascii\n\n";
+  char number[32];
+  for (std::size_t i = 0; i < raw.size(); i += 4) {
+    float v = 0.0f;
+    std::memcpy(&v, raw.data() + i, 4);
+    std::snprintf(number, sizeof number, "%.9g\n", static_cast<double>(v));
+    ascii << number;
+  }
+  ascii.close();
+  const auto count = static_cast<std::uint32_t>(raw.size());
+  std::ofstream vti(dir / "blobs.vti", std::ios::binary);
+  vti << R"(<?xml version="1.0"?>
+<VTKFile type="ImageData" version="1.0" byte_order="LittleEndian" header_type="UInt32">
+  <ImageData WholeExtent="0 22 0 18 0 16" Origin="0 0 0" Spacing="1 1.2 0.9">
+    <Piece Extent="0 22 0 18 0 16">
+      <PointData Scalars="blobs">
+        <DataArray type="Float32" Name="blobs" format="appended" offset="0"/>
+      </PointData>
+    </Piece>
+  </ImageData>
+  <AppendedData encoding="raw">
+   _)";
+  vti.write(reinterpret_cast<const char*>(&count), 4);
+  vti << raw << "\n  </AppendedData>\n</VTKFile>\n";
 }
 
 // An oblique camera from a corner, so that the ranks' visibility order is not the index order.
@@ -166,6 +215,105 @@ TEST(Mpirun, MoreRanksThanBricksOrTilesLeaveIdleRanksThatFinish) {
   }
 }
 
+TEST(Mpirun, DataModeRanksReadTheirBoxesFromRawFilesAndRankZeroSendsTheOthers) {
+  const auto dir = test::scratchDir("mpirun_formats");
+  writeVolumeScene(dir, "s.json", kVolumeRender);
+  writeBlobFormats(dir);
+  const auto reference = dir / "reference.exr";
+  auto r = test::runVolflow("render " + quoted(dir / "s.json") + " --blend pipeline -o " +
+                            quoted(reference));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  // volume file, read in parts by every rank
+  const std::pair<const char*, bool> volumes[] = {{"blobs.json", true},
+                                                  {"blobs.nrrd", true},
+                                                  {"blobs.nhdr", true},
+                                                  {"blobs.vti", true},
+                                                  {"blobs_ascii.nrrd", false}};
+  for (const auto& [volumeText, inParts] : volumes) {
+    const std::string volume = volumeText;
+    const auto scene = writeVolumeScene(dir, "s_" + volume + ".json", kVolumeRender, volume);
+    const auto single = dir / ("single_" + volume + ".exr");
+    r = test::runVolflow("render " + quoted(scene) + " --blend pipeline -o " + quoted(single));
+    ASSERT_EQ(r.exitCode, 0) << volume << ": " << r.output;
+    EXPECT_TRUE(sameBits(single, reference)) << volume << " reads other voxels than blobs.json";
+    const auto out = dir / ("d_" + volume + ".exr");
+    const auto stats = dir / ("stats_" + volume + ".json");
+    r = mpirun(3, "render " + quoted(scene) + " --threads 1 --distribute data -o " + quoted(out) +
+                      " --stats " + quoted(stats));
+    ASSERT_EQ(r.exitCode, 0) << volume << ": " << r.output;
+    EXPECT_TRUE(sameBits(out, single)) << volume;
+    const auto j = nlohmann::json::parse(readText(stats));
+    ASSERT_EQ(j["rank_stats"].size(), 3u) << volume;
+    const auto wholeBytes = static_cast<std::int64_t>(23 * 19 * 17 * 4);
+    for (const auto& row : j["rank_stats"]) {
+      const auto read = row["file_bytes_read"].get<std::int64_t>();
+      if (inParts) {
+        // Its slab of the survey and its box, far from the whole file on every rank.
+        EXPECT_GT(read, 0) << volume;
+        EXPECT_LT(read, wholeBytes) << volume << ", rank " << row["rank"];
+      } else {
+        EXPECT_EQ(read, 0) << volume;
+      }
+      EXPECT_GT(row["rank_volume_bytes"].get<std::int64_t>(), 0) << volume;
+    }
+  }
+}
+
+TEST(Mpirun, DataModeDefaultTransferFunctionFromVolumeReadInPartsIsTheSingleNodeOne) {
+  const auto dir = test::scratchDir("mpirun_default_tf");
+  writeVolumeScene(dir, "unused.json", kVolumeRender);
+  std::ofstream(dir / "s.json") << R"({"volume": "blobs.json", "image": {"width": 40, "height": 32},
+    "render": {"method": "bricks", "bricks": "2x2x2"}})";
+  const auto single = dir / "single.exr";
+  auto r = test::runVolflow("render " + quoted(dir / "s.json") + " --blend pipeline -o " +
+                            quoted(single));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  r = mpirun(2, "render " + quoted(dir / "s.json") + " --threads 1 --distribute data -o " +
+                    quoted(dir / "d.exr"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_TRUE(sameBits(dir / "d.exr", single));
+}
+
+TEST(Mpirun, DataModeRankHoldsAndReadsAboutItsShareOfTheVolume) {
+  // A tall volume shown everywhere, so that the split balances voxels: four slabs of two bricks.
+  const auto dir = test::scratchDir("mpirun_box_bytes");
+  const int nx = 20, ny = 16, nz = 65, ranks = 4;
+  std::vector<float> v(static_cast<std::size_t>(nx) * ny * nz);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = 0.5f + 0.5f * std::sin(0.01f * i);
+  std::ofstream(dir / "tall.raw", std::ios::binary)
+      .write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * 4));
+  std::ofstream(dir / "tall.json")
+      << R"({"file": "tall.raw", "dims": [20, 16, 65], "type": "f32"})";
+  std::ofstream(dir / "s.json") << R"({"volume": "tall.json", "image": {"width": 32, "height": 48},
+    "camera": {"position": [60, 40, 20], "focal_point": [10, 8, 32], "view_up": [0, 0, 1]},
+    "transfer_function": {"color": [[0, 0.2, 0.4, 1], [1, 1, 0.6, 0.1]],
+                          "opacity": [[0, 0.2], [1, 0.6]], "unit_distance": 8.0},
+    "render": {"method": "bricks", "bricks": "1x1x8"}})";
+  const auto single = dir / "single.exr";
+  auto r = test::runVolflow("render " + quoted(dir / "s.json") + " --blend pipeline -o " +
+                            quoted(single));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const auto stats = dir / "stats.json";
+  r = mpirun(ranks, "render " + quoted(dir / "s.json") + " --threads 1 --distribute data -o " +
+                        quoted(dir / "d.exr") + " --stats " + quoted(stats));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_TRUE(sameBits(dir / "d.exr", single));
+  const auto j = nlohmann::json::parse(readText(stats));
+  ASSERT_EQ(j["rank_stats"].size(), static_cast<std::size_t>(ranks));
+  const double whole = 4.0 * static_cast<double>(v.size());
+  const double plane = 4.0 * nx * ny;
+  // A slab of 64/4 cells holds its 17 planes and one halo plane on each cut side.
+  const double share = whole / ranks;
+  for (const auto& row : j["rank_stats"]) {
+    const auto held = static_cast<double>(row["rank_volume_bytes"].get<std::int64_t>());
+    const auto read = static_cast<double>(row["file_bytes_read"].get<std::int64_t>());
+    EXPECT_LE(held, 1.1 * share + 2.0 * plane) << "rank " << row["rank"];
+    EXPECT_GE(held, share - plane) << "rank " << row["rank"];
+    // Its slab of the survey (1/N of the planes, rounded up) and its box.
+    EXPECT_LE(read, share + plane + held) << "rank " << row["rank"];
+  }
+}
+
 // The number of times `needle` occurs in `text`.
 int occurrences(const std::string& text, const std::string& needle) {
   int n = 0;
@@ -212,6 +360,28 @@ TEST(Mpirun, RanksWithDifferentRequestsAreRefused) {
   EXPECT_EQ(occurrences(r.output, "rank 1 of 2 runs a different scene or different options"), 1)
       << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "o.exr"));
+}
+
+TEST(Mpirun, UsageErrorsArePrintedOnceAndEveryRankExitsNonZero) {
+  const auto dir = test::scratchDir("mpirun_usage");
+  const std::pair<const char*, const char*> cases[] = {
+      {"render --no-such-flag", "--no-such-flag"},
+      {"render --size 16x16 --distribute image --composite nonsense", "nonsense"},
+      {"render --size 16x16 --distribute sideways", "sideways"},
+      {"render --size 16x16 --distribute image --tiles 0x3", "tiles"}};
+  setMpiEnvironment();
+  for (const auto& [args, needle] : cases) {
+    // Every rank runs to its end (mpirun does not stop the others at the first failure) and
+    // says how it exited.
+    const auto r =
+        runShell(kMpirun + "--mca orte_abort_on_non_zero_status 0 -np 3 sh -c '" + kVolflow + args +
+                 " -o " + quoted(dir / "o.png") + "; echo \"rank exit $?\"'");
+    EXPECT_NE(r.exitCode, 124) << "timed out: " << r.output;
+    EXPECT_EQ(occurrences(r.output, "rank exit "), 3) << args << ": " << r.output;
+    EXPECT_EQ(occurrences(r.output, "rank exit 0"), 0) << args << ": " << r.output;
+    EXPECT_EQ(occurrences(r.output, needle), 1) << args << ": " << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir / "o.png")) << args;
+  }
 }
 
 }  // namespace

@@ -674,5 +674,78 @@ TEST(VolumeDispatch, IsVolumeFileReadsOnlyTheVtkHeader) {
   }
 }
 
+// ---- sub-boxes ---------------------------------------------------------------------------------
+
+// The voxels [lo, lo + dims) of a volume in memory.
+std::vector<float> boxOf(const Volume& v, glm::ivec3 lo, glm::ivec3 dims) {
+  std::vector<float> out;
+  for (int k = 0; k < dims.z; ++k) {
+    for (int j = 0; j < dims.y; ++j) {
+      for (int i = 0; i < dims.x; ++i) out.push_back(v.at(lo.x + i, lo.y + j, lo.z + k));
+    }
+  }
+  return out;
+}
+
+TEST(VolumeBoxReader, ReadsSubBoxesOfRawRunsAndDeclinesTheOtherEncodings) {
+  const auto dir = test::scratchDir("volume_box");
+  const int nx = 7, ny = 5, nz = 6;
+  std::vector<uint16_t> values(static_cast<std::size_t>(nx) * ny * nz);
+  for (std::size_t i = 0; i < values.size(); ++i) values[i] = static_cast<uint16_t>(3 * i + 1);
+  const std::string big = bytesOf(values, true);
+  const std::string nrrd =
+      "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 7 5 6\nspacings: 1 2 3\nendian: big\n";
+  writeFile(dir / "a.nrrd", nrrd + "encoding: raw\n\n" + big);
+  writeFile(dir / "skip.raw", "12345" + big);
+  writeFile(dir / "d.nhdr", nrrd + "encoding: raw\nbyte skip: 5\ndata file: skip.raw\n");
+  writeFile(dir / "end.nhdr", nrrd + "encoding: raw\nbyte skip: -1\ndata file: skip.raw\n");
+  writeFile(dir / "v.raw", big);
+  writeFile(dir / "v.json",
+            R"({"file": "v.raw", "dims": [7, 5, 6], "type": "u16", "endian": "big"})");
+  const auto count = static_cast<uint32_t>(values.size() * 2);
+  std::string header(4, '\0');
+  std::memcpy(header.data(), &count, 4);
+  writeFile(dir / "v.vti", R"(<VTKFile type="ImageData" byte_order="LittleEndian">
+<ImageData WholeExtent="2 8 0 4 1 6" Origin="0 0 0" Spacing="1 1 1">
+<Piece Extent="2 8 0 4 1 6"><PointData>
+<DataArray type="UInt16" Name="d" format="appended" offset="0"/></PointData></Piece>
+</ImageData><AppendedData encoding="raw">_)" +
+                               header + bytesOf(values) + "</AppendedData></VTKFile>");
+  const glm::ivec3 boxes[][2] = {{{0, 0, 0}, {7, 5, 6}},
+                                 {{1, 2, 3}, {4, 2, 2}},
+                                 {{0, 1, 2}, {7, 3, 4}},
+                                 {{0, 0, 5}, {7, 5, 1}},
+                                 {{6, 4, 5}, {1, 1, 1}}};
+  for (const char* name : {"a.nrrd", "d.nhdr", "end.nhdr", "v.json", "v.vti"}) {
+    const Volume whole = readVolume(dir / name);
+    const auto reader = VolumeBoxReader::open(dir / name);
+    ASSERT_TRUE(reader.has_value()) << name;
+    EXPECT_EQ(reader->geometry().dims, whole.dims) << name;
+    EXPECT_EQ(reader->geometry().spacing, whole.spacing) << name;
+    EXPECT_EQ(reader->geometry().origin, whole.origin) << name;
+    EXPECT_EQ(reader->geometry().fieldName, whole.fieldName) << name;
+    EXPECT_EQ(reader->geometry().sourceType, whole.sourceType) << name;
+    EXPECT_TRUE(reader->geometry().voxels.empty());
+    EXPECT_EQ(reader->sampleBytes(), 2u);
+    for (const auto& box : boxes) {
+      EXPECT_EQ(reader->readBox(box[0], box[1]), boxOf(whole, box[0], box[1])) << name;
+    }
+  }
+  // Gzip, ASCII, a list of files and other formats are read whole.
+  writeFile(dir / "g.nrrd", nrrd + "encoding: gzip\n\n" + compress(big, true));
+  writeFile(dir / "t.nrrd",
+            "NRRD0004\ntype: uchar\ndimension: 1\nsizes: 2\nencoding: ascii\n\n1 2\n");
+  writeFile(dir / "m.mhd",
+            "NDims = 3\nDimSize = 7 5 6\nElementType = MET_USHORT\nElementDataFile = v.raw\n");
+  for (const char* name : {"g.nrrd", "t.nrrd", "m.mhd"}) {
+    EXPECT_FALSE(VolumeBoxReader::open(dir / name).has_value()) << name;
+  }
+  // A bad header is the reader's error.
+  writeFile(dir / "bad.nrrd", "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 7 5\n\n");
+  EXPECT_MENTIONS(dataError([&] { VolumeBoxReader::open(dir / "bad.nrrd"); }), "bad.nrrd:4");
+  writeFile(dir / "short.nrrd", nrrd + "encoding: raw\n\n" + big.substr(10));
+  EXPECT_MENTIONS(dataError([&] { VolumeBoxReader::open(dir / "short.nrrd"); }), "data truncated");
+}
+
 }  // namespace
 }  // namespace vf
