@@ -5,6 +5,7 @@
 #include <limits>
 #include <numeric>
 #include <stdexcept>
+#include <tuple>
 
 #include <glm/common.hpp>
 
@@ -69,10 +70,7 @@ int splitNode(CellSplit& split, const std::vector<glm::dvec3>& points,
   const int highId = splitNode(split, points, weights, ids, best, end, high, firstRank + lowRanks,
                                ranks - lowRanks);
   CellSplit::Node& node = split.nodes[static_cast<std::size_t>(id)];
-  node.axis = axis;
-  node.cut = cut;
-  node.low = lowId;
-  node.high = highId;
+  std::tie(node.axis, node.cut, node.low, node.high) = std::tuple(axis, cut, lowId, highId);
   return id;
 }
 
